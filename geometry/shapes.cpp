@@ -316,6 +316,43 @@ SurfaceMesh extrusion(const std::vector<Point2>& outer, const std::vector<std::v
   return s;
 }
 
+SurfaceMesh revolved(const std::vector<Point2>& profile_in, int segments) {
+  require_at_least("revolved.segments", segments, 3);
+  require_at_least("revolved.profile (point count)", static_cast<int>(profile_in.size()), 3);
+  std::vector<Point2> profile = profile_in;
+  const size_t last = profile.size() - 1;
+  if (profile.front()[0] != 0.0 || profile.back()[0] != 0.0)
+    throw OptionError("revolved.profile", "must start and end on the axis (r = 0)");
+  for (size_t k = 1; k < last; ++k)
+    if (!(profile[k][0] > 0.0))
+      throw OptionError("revolved.profile", "inner point " + std::to_string(k) + " must have r > 0");
+  // Counter-clockwise in (r, z) makes d/dtheta x d/dprofile point outward.
+  if (signed_area(profile) < 0.0) std::reverse(profile.begin(), profile.end());
+  if (signed_area(profile) == 0.0) throw OptionError("revolved.profile", "encloses no area");
+
+  SurfaceMesh s;
+  const int n = segments;
+  const int rings = static_cast<int>(last) - 1;  // inner points, one ring each
+  for (int k = 1; k <= rings; ++k)
+    for (int i = 0; i < n; ++i) {
+      const auto [c, sn] = cos_sin_of_step(i, n);
+      s.vertices.emplace_back(profile[k][0] * c, profile[k][0] * sn, profile[k][1]);
+    }
+  const int first_pole = rings * n, last_pole = rings * n + 1;
+  s.vertices.emplace_back(0.0, 0.0, profile.front()[1]);
+  s.vertices.emplace_back(0.0, 0.0, profile.back()[1]);
+  auto id = [&](int ring, int i) { return (ring - 1) * n + (i % n); };
+  for (int i = 0; i < n; ++i) {
+    s.triangles.push_back({first_pole, id(1, i + 1), id(1, i)});
+    for (int k = 1; k < rings; ++k) {
+      s.triangles.push_back({id(k, i), id(k, i + 1), id(k + 1, i + 1)});
+      s.triangles.push_back({id(k, i), id(k + 1, i + 1), id(k + 1, i)});
+    }
+    s.triangles.push_back({id(rings, i), id(rings, i + 1), last_pole});
+  }
+  return s;
+}
+
 SurfaceMesh transformed(const SurfaceMesh& s, const Eigen::Matrix3d& rotation, const Vec3& translation) {
   SurfaceMesh out = s;
   for (auto& v : out.vertices) v = rotation * v + translation;

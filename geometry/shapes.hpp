@@ -3,6 +3,8 @@
 // through CGAL's corefinement (so the test geometry has exact sharp edges).
 // Every result is closed, manifold and outward-oriented.
 #include <array>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "geometry/surface_mesh.hpp"
@@ -25,6 +27,10 @@ SurfaceMesh torus(const Vec3& centre, double major_radius, double minor_radius, 
 // not: orientation is fixed internally), extruded from z0 to z1.
 SurfaceMesh extrusion(const std::vector<Point2>& outer, const std::vector<std::vector<Point2>>& holes, double z0,
                       double z1);
+// Solid of revolution about the z axis: profile points (r, z) from a point on the axis (r = 0)
+// through points with r > 0 back to a point on the axis; the closed profile must be simple.
+// Either orientation; `segments` facets around, one vertex at angle 0 (on +x).
+SurfaceMesh revolved(const std::vector<Point2>& profile, int segments);
 
 // Rigid transform: p -> rotation * p + translation.
 SurfaceMesh transformed(const SurfaceMesh& s, const Eigen::Matrix3d& rotation, const Vec3& translation);
@@ -37,6 +43,14 @@ SurfaceMesh inverted(const SurfaceMesh& s);
 SurfaceMesh boolean_union(const SurfaceMesh& a, const SurfaceMesh& b);
 SurfaceMesh boolean_difference(const SurfaceMesh& a, const SurfaceMesh& b);
 SurfaceMesh boolean_intersection(const SurfaceMesh& a, const SurfaceMesh& b);
+// A chain of booleans applied left to right, all in exact arithmetic, rounded to double once at
+// the end (rounding between steps could create tiny self-intersections).
+enum class BooleanOp { unite, subtract, intersect };
+struct BooleanStep {
+  BooleanOp op = BooleanOp::unite;
+  SurfaceMesh operand;
+};
+SurfaceMesh boolean_sequence(const SurfaceMesh& first, const std::vector<BooleanStep>& steps);
 
 // The built-in default case: a quarter of a forged crank shaft (the paper's application):
 // main journal, crank web, crank pin, a step (collar), cut by the two symmetry planes x = 0 and y = 0,
@@ -51,8 +65,30 @@ struct CrankshaftParams {
   double pin_radius = 16.0;
   double pin_offset = 34.0;         // crank throw, in z
   double pin_half_length = 14.0;    // from the symmetry plane x = 0 to the web
-  int segments = 72;                // facets around each cylinder
+  int segments = 72;                // facets around pin and journal (multiple of 4); web end and collar get + 4
 };
 SurfaceMesh crankshaft_quarter(const CrankshaftParams& params = {});
+// Layout along x (x >= 0): crank pin (axis y = 0, z = pin_offset) on [0, pin_half_length], web on
+// [pin_half_length, + web_thickness] (a slab |y| <= web_half_width, -web_half_width <= z <=
+// pin_offset, rounded by a cylinder of radius web_half_width about the pin axis), collar, then
+// the main journal (axis = x axis). Requires segments % 4 == 0, main_journal_radius <
+// collar_radius < web_half_width, pin_radius < web_half_width, collar_radius <= pin_offset.
+
+// Named generators for scenarios. Every parameter is a number (counts must be integral).
+struct ShapeParameter {
+  std::string name;
+  double default_value = 0.0;
+  std::string doc;  // meaning and unit
+};
+struct ShapeGenerator {
+  std::string name;
+  std::string doc;
+  std::vector<ShapeParameter> parameters;
+};
+// All generators, sorted by name.
+const std::vector<ShapeGenerator>& shape_generators();
+// Builds the named shape; missing parameters take their defaults. Unknown name or parameter,
+// or a value out of range -> hf::OptionError naming the valid choices.
+SurfaceMesh generate_shape(const std::string& name, const std::map<std::string, double>& params = {});
 
 }  // namespace hf::shapes

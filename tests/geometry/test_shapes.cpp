@@ -1,7 +1,14 @@
 // Procedural shapes: closed, consistently oriented, outward, with the analytic volume and topology.
 #include "geometry/shapes.hpp"
 
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 
 #include <cmath>
 #include <map>
@@ -58,6 +65,37 @@ SurfaceFacts analyse(const SurfaceMesh& s) {
   f.euler = static_cast<int>(used.size()) - static_cast<int>(directed.size() / 2) +
             static_cast<int>(s.triangles.size());
   return f;
+}
+
+bool self_intersects(const SurfaceMesh& s) {
+  using Mesh = CGAL::Surface_mesh<CGAL::Exact_predicates_inexact_constructions_kernel::Point_3>;
+  Mesh m;
+  std::vector<Mesh::Vertex_index> ids;
+  for (const auto& v : s.vertices) ids.push_back(m.add_vertex({v.x(), v.y(), v.z()}));
+  for (const auto& t : s.triangles) m.add_face(ids[t[0]], ids[t[1]], ids[t[2]]);
+  return CGAL::Polygon_mesh_processing::does_self_intersect(m);
+}
+
+// For looking at a shape: HEXFORGE_SHAPES_STL_DIR=/tmp ./test_geometry writes <name>.stl there.
+void maybe_write_stl(const SurfaceMesh& s, const std::string& name) {
+  const char* dir = std::getenv("HEXFORGE_SHAPES_STL_DIR");
+  if (!dir) return;
+  std::ofstream f(std::string(dir) + "/" + name + ".stl", std::ios::binary);
+  char header[80] = {};
+  f.write(header, 80);
+  const auto count = static_cast<uint32_t>(s.triangles.size());
+  f.write(reinterpret_cast<const char*>(&count), 4);
+  for (const auto& t : s.triangles) {
+    const Vec3& a = s.vertices[t[0]];
+    const Vec3 n = (s.vertices[t[1]] - a).cross(s.vertices[t[2]] - a).normalized();
+    float data[12];
+    for (int k = 0; k < 3; ++k) data[k] = static_cast<float>(n[k]);
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) data[3 + 3 * c + k] = static_cast<float>(s.vertices[t[c]][k]);
+    f.write(reinterpret_cast<const char*>(data), sizeof data);
+    const uint16_t attribute = 0;
+    f.write(reinterpret_cast<const char*>(&attribute), 2);
+  }
 }
 
 void expect_closed_outward(const SurfaceMesh& s, int shells, int euler) {
@@ -178,6 +216,190 @@ TEST(Shapes, TransformMergeInvert) {
   EXPECT_EQ(f.shells, 2);
   EXPECT_NEAR(f.volume, 6.0 + analyse(hole).volume, 1e-12);
   EXPECT_LT(f.volume, 6.0);
+}
+
+TEST(Shapes, RevolvedSteppedProfile) {
+  // Given clockwise in (r, z): orientation is fixed internally.
+  const std::vector<Point2> profile = {{0, 3}, {1, 3}, {1, 1}, {2, 1}, {2, 0}, {0, 0}};
+  const int n = 40;
+  const SurfaceMesh s = revolved(profile, n);
+  expect_closed_outward(s, 1, 2);
+  const double k = 0.5 * n * std::sin(2.0 * kPi / n);  // polygon area / r^2
+  EXPECT_NEAR(analyse(s).volume, k * (4.0 * 1.0 + 1.0 * 2.0), 1e-12);
+  EXPECT_THROW(revolved({{1, 0}, {1, 1}, {0, 1}}, 8), OptionError);
+}
+
+TEST(Shapes, UnionOfOverlappingBoxes) {
+  const SurfaceMesh u = boolean_union(box(Vec3(0, 0, 0), Vec3(2, 2, 2)), box(Vec3(1, 1, 1), Vec3(3, 3, 3)));
+  expect_closed_outward(u, 1, 2);
+  EXPECT_NEAR(analyse(u).volume, 8.0 + 8.0 - 1.0, 1e-12);
+  const SurfaceMesh i = boolean_intersection(box(Vec3(0, 0, 0), Vec3(2, 2, 2)), box(Vec3(1, 1, 1), Vec3(3, 3, 3)));
+  expect_closed_outward(i, 1, 2);
+  EXPECT_NEAR(analyse(i).volume, 1.0, 1e-12);
+  // Boxes sharing a face merge into one.
+  const SurfaceMesh touching = boolean_union(box(Vec3(0, 0, 0), Vec3(1, 1, 1)), box(Vec3(1, 0, 0), Vec3(2, 1, 1)));
+  expect_closed_outward(touching, 1, 2);
+  EXPECT_NEAR(analyse(touching).volume, 2.0, 1e-12);
+}
+
+TEST(Shapes, PlateWithHoleByDifferenceIsGenusOne) {
+  const int n = 32;
+  const SurfaceMesh plate = boolean_difference(box(Vec3(0, 0, 0), Vec3(4, 4, 1)),
+                                               cylinder(Vec3(2, 2, -1), Vec3(0, 0, 3), 1.0, n));
+  expect_closed_outward(plate, 1, 0);
+  EXPECT_FALSE(self_intersects(plate));
+  EXPECT_NEAR(analyse(plate).volume, 16.0 - 0.5 * n * std::sin(2.0 * kPi / n), 1e-12);
+}
+
+TEST(Shapes, BooleanRejectsOpenOrInvertedOperands) {
+  SurfaceMesh open = box(Vec3(0, 0, 0), Vec3(1, 1, 1));
+  open.triangles.pop_back();
+  EXPECT_THROW(boolean_union(open, box(Vec3(0.5, 0, 0), Vec3(2, 1, 1))), InputError);
+  EXPECT_THROW(boolean_union(inverted(box(Vec3(0, 0, 0), Vec3(1, 1, 1))), box(Vec3(0.5, 0, 0), Vec3(2, 1, 1))),
+               InputError);
+}
+
+TEST(Shapes, BooleanSequenceStaysExact) {
+  // (box u box) minus a box through both: an exact staircase.
+  const SurfaceMesh s = boolean_sequence(
+      box(Vec3(0, 0, 0), Vec3(2, 1, 1)),
+      {{BooleanOp::unite, box(Vec3(1, 0, 0), Vec3(3, 1, 2))}, {BooleanOp::subtract, box(Vec3(0.5, 0.25, -1), Vec3(2.5, 0.75, 3))}});
+  expect_closed_outward(s, 1, 0);  // a through-slot: genus 1
+  // Union 2 + 4 - 1; the slot removes 0.5 x 0.5 x 1 over the low part and 1.5 x 0.5 x 2 over the high.
+  EXPECT_NEAR(analyse(s).volume, 5.0 - (0.25 + 1.5), 1e-12);
+}
+
+double crank_analytic_volume(const CrankshaftParams& p) {
+  const double full_y = kPi * p.pin_radius * p.pin_radius * p.pin_half_length +
+                        p.web_thickness * 2.0 * p.web_half_width * (p.web_half_width + p.pin_offset) +
+                        0.5 * kPi * p.web_half_width * p.web_half_width * p.web_thickness +
+                        kPi * p.collar_radius * p.collar_radius * p.collar_length +
+                        kPi * p.main_journal_radius * p.main_journal_radius * p.main_journal_length;
+  return 0.5 * full_y;  // y >= 0 half
+}
+
+TEST(Shapes, CrankshaftQuarter) {
+  const CrankshaftParams p;
+  const SurfaceMesh s = crankshaft_quarter(p);
+  maybe_write_stl(s, "crankshaft_quarter");
+  expect_closed_outward(s, 1, 2);
+  EXPECT_FALSE(self_intersects(s));
+  const double analytic = crank_analytic_volume(p);
+  EXPECT_NEAR(analyse(s).volume, analytic, 0.01 * analytic);
+  EXPECT_LT(analyse(s).volume, analytic);  // inscribed polygons
+
+  // Bounds: x in [0, pin + web + collar + journal], y in [0, web], z from -web to pin + web.
+  const Box3 b = bounding_box(s);
+  EXPECT_EQ(b.lo.x(), 0.0);
+  EXPECT_EQ(b.lo.y(), 0.0);
+  EXPECT_EQ(b.lo.z(), -p.web_half_width);
+  EXPECT_NEAR(b.hi.x(), p.pin_half_length + p.web_thickness + p.collar_length + p.main_journal_length, 1e-12);
+  EXPECT_NEAR(b.hi.y(), p.web_half_width, 1e-12);
+  EXPECT_NEAR(b.hi.z(), p.pin_offset + p.web_half_width, 1e-12);
+
+  // Symmetry faces: every triangle facing -x (-y) lies exactly on x = 0 (y = 0), and their areas
+  // are the exact sections: the half pin polygon, and the rectangles of the profile at y = 0.
+  double area_x0 = 0.0, area_y0 = 0.0;
+  for (const auto& t : s.triangles) {
+    const Vec3& a = s.vertices[t[0]];
+    const Vec3 n = 0.5 * (s.vertices[t[1]] - a).cross(s.vertices[t[2]] - a);
+    const Vec3 u = n.normalized();
+    for (int axis : {0, 1}) {
+      const bool on_plane = s.vertices[t[0]][axis] == 0.0 && s.vertices[t[1]][axis] == 0.0 &&
+                            s.vertices[t[2]][axis] == 0.0;
+      if (!on_plane) continue;
+      EXPECT_EQ(u[axis], -1.0) << "triangle on the symmetry plane " << "xy"[axis] << " = 0 not facing out of it";
+      (axis == 0 ? area_x0 : area_y0) += n.norm();
+    }
+  }
+  for (const auto& v : s.vertices) {
+    EXPECT_GE(v.x(), 0.0);
+    EXPECT_GE(v.y(), 0.0);
+  }
+  const int n = p.segments;
+  EXPECT_NEAR(area_x0, 0.25 * n * p.pin_radius * p.pin_radius * std::sin(2.0 * kPi / n), 1e-9);
+  const double section_y0 = p.pin_half_length * 2 * p.pin_radius +
+                            p.web_thickness * (2 * p.web_half_width + p.pin_offset) +
+                            p.collar_length * 2 * p.collar_radius + p.main_journal_length * 2 * p.main_journal_radius;
+  EXPECT_NEAR(area_y0, section_y0, 1e-9);
+
+  CrankshaftParams bad;
+  bad.segments = 30;
+  EXPECT_THROW(crankshaft_quarter(bad), OptionError);
+  bad = {};
+  bad.collar_radius = 18.0;  // below the journal
+  EXPECT_THROW(crankshaft_quarter(bad), OptionError);
+}
+
+struct Expected {
+  const char* name;
+  int shells;
+  int euler;  // sum over shells of 2 - 2 genus
+  double volume;  // 0: only positive
+};
+
+TEST(Shapes, RegistryShapesHaveExpectedTopology) {
+  const Expected cases[] = {
+      {"box", 1, 2, 1.0},
+      {"l_block", 1, 2, 3.0},
+      {"cylinder", 1, 2, 0.5 * 32 * std::sin(2 * kPi / 32) * 2.0},
+      {"stepped_shaft", 1, 2, 0.5 * 32 * std::sin(2 * kPi / 32) * (2.0 + 0.36 * 2.0)},
+      {"plate_with_holes", 1, -2, 40.0 - 2 * 0.5 * 32 * std::sin(2 * kPi / 32)},
+      {"t_slot_block", 1, 2, (24.0 - 1.5 * 1.0 - 3.5 * 1.2) * 6.0},
+      {"sphere", 1, 2, 0.0},
+      {"torus", 1, 0, 0.0},
+      {"two_bodies", 2, 4, 2.0},
+      {"cavity_box", 2, 4, 0.0},
+      {"crankshaft_quarter", 1, 2, 0.0},
+      {"rotated_box", 1, 2, 2.0},
+  };
+  ASSERT_EQ(shape_generators().size(), std::size(cases));
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const SurfaceMesh s = generate_shape(c.name, {});
+    maybe_write_stl(s, c.name);
+    const SurfaceFacts f = analyse(s);
+    EXPECT_TRUE(f.closed_oriented);
+    EXPECT_TRUE(f.degenerate_free);
+    EXPECT_EQ(f.shells, c.shells);
+    EXPECT_EQ(f.euler, c.euler);
+    EXPECT_GT(f.volume, 0.0);
+    if (c.volume > 0.0) EXPECT_NEAR(f.volume, c.volume, 1e-9 * c.volume);
+  }
+  // The cubic void: the volume is the outer cube minus the inner one.
+  const double cavity = analyse(generate_shape("cavity_box", {{"cavity_box", 1}})).volume;
+  EXPECT_NEAR(cavity, 64.0 - 8.0, 1e-9);
+  // Three-section shaft and parameters override defaults.
+  const SurfaceMesh three = generate_shape("stepped_shaft", {{"radius3", 0.3}, {"segments", 8}});
+  EXPECT_EQ(analyse(three).euler, 2);
+  EXPECT_EQ(three.vertices.size(), 6u * 8u + 2u);
+  // rotated_box turns the x edge by angle_z about z, then about x.
+  const SurfaceMesh rb = generate_shape("rotated_box", {{"angle_z_degrees", 90}, {"angle_x_degrees", 0}});
+  EXPECT_NEAR(bounding_box(rb).size().y(), 2.0, 1e-12);
+}
+
+TEST(Shapes, RegistryRejectsUnknownNamesAndParameters) {
+  try {
+    generate_shape("cube", {});
+    FAIL() << "no error for an unknown shape";
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("valid: box, cavity_box, crankshaft_quarter"), std::string::npos) << e.what();
+  }
+  try {
+    generate_shape("box", {{"size_w", 1.0}});
+    FAIL() << "no error for an unknown parameter";
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.option(), "box.size_w");
+    EXPECT_NE(std::string(e.what()).find("valid: size_x, size_y, size_z"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(generate_shape("cylinder", {{"segments", 7.5}}), OptionError);
+  EXPECT_THROW(generate_shape("box", {{"size_x", -1}}), OptionError);
+  EXPECT_THROW(generate_shape("crankshaft_quarter", {{"segments", 70}}), OptionError);
+  EXPECT_THROW(generate_shape("plate_with_holes", {{"hole_radius", 3}}), OptionError);
+  for (const auto& g : shape_generators()) {
+    EXPECT_FALSE(g.doc.empty()) << g.name;
+    for (const auto& p : g.parameters) EXPECT_FALSE(p.doc.empty()) << g.name << "." << p.name;
+  }
 }
 
 }  // namespace
