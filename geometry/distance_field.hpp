@@ -1,0 +1,47 @@
+#pragma once
+// Signed distance to a closed triangle surface, sampled from an OpenVDB narrow-band level set
+// (OpenVDB behind a pimpl). Built once; every query is const and thread-safe.
+//
+// Accuracy: voxel values are exact distances to the triangles at voxel centres; a query is the
+// trilinear interpolation of the 8 voxels around it. Signed distance is 1-Lipschitz, so the error is at
+// most sqrt(3)/2 voxel (error_world()) wherever |distance| <= band_width_world(). Farther away the
+// sign is still right (the interior is flood-filled with negative background) and the magnitude is
+// at least band_width_world() - error_world().
+#include <cstddef>
+#include <memory>
+
+#include "geometry/surface_mesh.hpp"
+
+namespace hf {
+
+struct DistanceFieldOptions {
+  // Edge length of a voxel, world units (> 0). The lead ties it to the grid: e.g. cell size / 4.
+  double voxel_size_world = 0.25;
+  // Distance from the surface, each side, within which values are accurate, world units (> 0).
+  double band_width_world = 1.0;
+};
+
+class DistanceField {
+ public:
+  // Throws hf::OptionError for a non-positive voxel size or band, hf::InputError for an empty surface
+  // or one too large for the voxel size (more than 2^30 voxels along an axis).
+  DistanceField(const SurfaceMesh& surface, const DistanceFieldOptions& options);
+  ~DistanceField();
+  DistanceField(DistanceField&&) noexcept;
+  DistanceField& operator=(DistanceField&&) noexcept;
+
+  // Negative inside, world units.
+  double signed_distance(const Vec3& p) const;
+
+  double voxel_size_world() const;
+  double band_width_world() const;  // as requested; the stored band is one voxel wider
+  double error_world() const;       // sqrt(3)/2 voxel
+  std::size_t active_voxel_count() const;
+  std::size_t memory_bytes() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hf
