@@ -2,18 +2,15 @@
 // (triangles counter-clockwise seen from outside).
 #include "geometry/shapes.hpp"
 
-#include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Triangulation_face_base_with_info_2.h>
-#include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <map>
 #include <string>
 #include <utility>
 
+#include "geometry/internal/shapes_cdt.hpp"
 #include "src/common/errors.hpp"
 
 namespace hf::shapes {
@@ -56,84 +53,7 @@ double signed_area(const std::vector<Point2>& loop) {
   return 0.5 * a;
 }
 
-// CDT with per-vertex input index and per-face nesting level (CGAL's polygon-with-holes recipe).
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-struct FaceInfo {
-  int nesting_level = -1;
-  bool in_domain() const { return nesting_level % 2 == 1; }
-};
-using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;
-using Fbb = CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>;
-using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbb>;
-using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
-using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::No_constraint_intersection_tag>;
-
-// Flood fill: faces reachable from the infinite face without crossing a constraint are level 0,
-// each constraint crossed adds one; odd levels are inside the polygon.
-void mark_domains(Cdt& cdt) {
-  for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f) f->info().nesting_level = -1;
-  std::deque<Cdt::Face_handle> border{cdt.infinite_face()};
-  int level = 0;
-  while (!border.empty()) {
-    std::deque<Cdt::Face_handle> next;
-    while (!border.empty()) {
-      Cdt::Face_handle start = border.front();
-      border.pop_front();
-      if (start->info().nesting_level != -1) continue;
-      std::deque<Cdt::Face_handle> queue{start};
-      start->info().nesting_level = level;
-      while (!queue.empty()) {
-        Cdt::Face_handle f = queue.front();
-        queue.pop_front();
-        for (int i = 0; i < 3; ++i) {
-          Cdt::Face_handle n = f->neighbor(i);
-          if (n->info().nesting_level != -1) continue;
-          if (cdt.is_constrained(Cdt::Edge(f, i))) {
-            next.push_back(n);
-          } else {
-            n->info().nesting_level = level;
-            queue.push_back(n);
-          }
-        }
-      }
-    }
-    border = std::move(next);
-    ++level;
-  }
-}
-
-// Triangles (ids into the concatenated loops, counter-clockwise) covering the polygon with holes.
-std::vector<Triangle> triangulate_polygon(const std::vector<std::vector<Point2>>& loops) {
-  Cdt cdt;
-  int id = 0;
-  for (size_t l = 0; l < loops.size(); ++l) {
-    std::vector<Cdt::Vertex_handle> handles;
-    for (const Point2& p : loops[l]) {
-      const size_t before = cdt.number_of_vertices();
-      Cdt::Vertex_handle v = cdt.insert(K::Point_2(p[0], p[1]));
-      if (cdt.number_of_vertices() == before)
-        throw InputError("", "extrusion polygon has a repeated vertex",
-                         "loop " + std::to_string(l) + " point (" + std::to_string(p[0]) + ", " +
-                             std::to_string(p[1]) + ")");
-      v->info() = id++;
-      handles.push_back(v);
-    }
-    try {
-      for (size_t i = 0; i < handles.size(); ++i)
-        cdt.insert_constraint(handles[i], handles[(i + 1) % handles.size()]);
-    } catch (const Cdt::Intersection_of_constraints_exception&) {
-      throw InputError("", "extrusion polygon edges intersect", "loop " + std::to_string(l),
-                       "pass a simple outer polygon with disjoint holes inside it");
-    }
-  }
-  mark_domains(cdt);
-  std::vector<Triangle> out;
-  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
-    if (!f->info().in_domain()) continue;
-    out.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
-  }
-  return out;
-}
 
 // Right-handed frame (u, v) perpendicular to unit axis a: u is the next coordinate axis after a's
 // dominant one, made perpendicular (x -> y, y -> z, z -> x), so an axis along z starts at +x.
@@ -149,6 +69,21 @@ std::pair<Vec3, Vec3> perpendicular_frame(const Vec3& a) {
 }
 
 }  // namespace
+
+SurfaceMesh retriangulated_flat_regions(const SurfaceMesh& s) {
+  std::vector<K::Point_3> pts;
+  pts.reserve(s.vertices.size());
+  for (const Vec3& v : s.vertices) pts.emplace_back(v.x(), v.y(), v.z());
+  std::vector<Triangle> tris = s.triangles;
+  if (!internal::retriangulate_flat_regions<K>(pts, tris))
+    throw InputError(s.source, "surface is not an oriented manifold (a directed edge is used twice)");
+  internal::drop_unused_vertices(pts, tris);
+  SurfaceMesh out;
+  out.source = s.source;
+  for (const auto& p : pts) out.vertices.emplace_back(p.x(), p.y(), p.z());
+  out.triangles = std::move(tris);
+  return out;
+}
 
 SurfaceMesh box(const Vec3& lo, const Vec3& hi) {
   if (!(hi.array() > lo.array()).all())
@@ -275,7 +210,15 @@ SurfaceMesh extrusion(const std::vector<Point2>& outer, const std::vector<std::v
     loops.push_back(h);
     if (signed_area(loops.back()) > 0.0) std::reverse(loops.back().begin(), loops.back().end());
   }
-  const std::vector<Triangle> cap = triangulate_polygon(loops);
+  std::vector<std::vector<K::Point_2>> loops2;
+  for (const auto& l : loops) {
+    loops2.emplace_back();
+    for (const Point2& p : l) loops2.back().emplace_back(p[0], p[1]);
+  }
+  std::vector<Triangle> cap;
+  std::string why;
+  if (!internal::triangulate_loops<K>(loops2, cap, why))
+    throw InputError("", "extrusion polygon is not simple: " + why, "", "pass a simple outer polygon with disjoint holes inside it");
 
   SurfaceMesh s;
   int total = 0;

@@ -39,7 +39,16 @@ SurfaceMesh merged(const SurfaceMesh& a, const SurfaceMesh& b);
 // Flip every triangle (an inner shell of a cavity).
 SurfaceMesh inverted(const SurfaceMesh& s);
 
-// Exact booleans (CGAL corefinement on an exact kernel, result rounded to double).
+// Re-triangulates every maximal edge-connected set of exactly coplanar, equally facing triangles
+// by a constrained Delaunay triangulation of its boundary loops: no vertex moves, vertices inside
+// a flat region are dropped, boundary vertices (also collinear ones) are kept, so the surface is
+// the same point set with better triangles. A region that is not a polygon with holes, or whose
+// triangulation would not match, is kept as it was. Triangle order: by region, regions ordered
+// by their first triangle. Booleans apply it to their result (corefinement leaves slivers).
+SurfaceMesh retriangulated_flat_regions(const SurfaceMesh& s);
+
+// Exact booleans (CGAL corefinement on an exact kernel, result rounded to double, then
+// retriangulated_flat_regions).
 SurfaceMesh boolean_union(const SurfaceMesh& a, const SurfaceMesh& b);
 SurfaceMesh boolean_difference(const SurfaceMesh& a, const SurfaceMesh& b);
 SurfaceMesh boolean_intersection(const SurfaceMesh& a, const SurfaceMesh& b);

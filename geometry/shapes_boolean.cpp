@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/internal/shapes_cdt.hpp"
 #include "geometry/shapes.hpp"
 #include "src/common/errors.hpp"
 
@@ -56,24 +57,34 @@ ExactMesh to_exact(const SurfaceMesh& s, const char* role) {
   return m;
 }
 
+// Flat regions are re-triangulated on the exact points (corefinement leaves slivers, and points
+// on tilted planes stop being coplanar once rounded), then every point is rounded once.
 SurfaceMesh to_double(ExactMesh& m) {
   if (!CGAL::is_triangle_mesh(m)) PMP::triangulate_faces(m);
-  SurfaceMesh out;
+  std::vector<EK::Point_3> pts;
+  std::vector<Triangle> tris;
   auto index = m.add_property_map<ExactMesh::Vertex_index, int>("v:hf_index", -1).first;
   for (auto v : m.vertices()) {
-    const auto& p = m.point(v);
-    index[v] = static_cast<int>(out.vertices.size());
-    // Convert the exact value, not the lazy kernel's interval midpoint, so a point that is a
-    // double in exact arithmetic (every vertex on a symmetry plane) stays exactly that double.
-    const auto& e = CGAL::exact(p);
-    out.vertices.emplace_back(CGAL::to_double(e.x()), CGAL::to_double(e.y()), CGAL::to_double(e.z()));
+    index[v] = static_cast<int>(pts.size());
+    pts.push_back(m.point(v));
   }
   for (auto f : m.faces()) {
     Triangle t{};
     int k = 0;
     for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) t[k++] = index[v];
-    out.triangles.push_back(t);
+    tris.push_back(t);
   }
+  if (!internal::retriangulate_flat_regions<EK>(pts, tris))
+    throw InvariantError("boolean result is not an oriented manifold");
+  internal::drop_unused_vertices(pts, tris);
+  SurfaceMesh out;
+  for (const auto& p : pts) {
+    // Convert the exact value, not the lazy kernel's interval midpoint, so a point that is a
+    // double in exact arithmetic (every vertex on a symmetry plane) stays exactly that double.
+    const auto& e = CGAL::exact(p);
+    out.vertices.emplace_back(CGAL::to_double(e.x()), CGAL::to_double(e.y()), CGAL::to_double(e.z()));
+  }
+  out.triangles = std::move(tris);
   return out;
 }
 

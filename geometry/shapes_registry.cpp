@@ -156,7 +156,18 @@ const std::vector<Entry>& entries() {
                            "holes must fit: 2 * hole_radius < size_x / holes and < size_y");
                    std::vector<std::vector<Point2>> loops;
                    for (int i = 0; i < holes; ++i) loops.push_back(circle_polygon((i + 0.5) * pitch, 0.5 * sy, r, seg));
-                   return extrusion({{0, 0}, {sx, 0}, {sx, sy}, {0, sy}}, loops, 0.0, a.positive("thickness"));
+                   // Outer edges split to about the hole facet length, so the cap has no long slivers.
+                   const double step = 2.0 * kPi * r / seg;
+                   std::vector<Point2> outer;
+                   const Point2 corners[4] = {{0, 0}, {sx, 0}, {sx, sy}, {0, sy}};
+                   for (int c = 0; c < 4; ++c) {
+                     const Point2 &p0 = corners[c], &p1 = corners[(c + 1) % 4];
+                     const double len = std::hypot(p1[0] - p0[0], p1[1] - p0[1]);
+                     const int pieces = std::max(1, static_cast<int>(std::ceil(len / step)));
+                     for (int k = 0; k < pieces; ++k)
+                       outer.push_back({p0[0] + (p1[0] - p0[0]) * k / pieces, p0[1] + (p1[1] - p0[1]) * k / pieces});
+                   }
+                   return extrusion(outer, loops, 0.0, a.positive("thickness"));
                  }});
     e.push_back({{"t_slot_block", "block [0, width] x [0, height] x [0, length] with a T-shaped slot open at "
                                   "y = height, running along z (many concave edges)",

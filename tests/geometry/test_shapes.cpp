@@ -236,10 +236,12 @@ TEST(Shapes, UnionOfOverlappingBoxes) {
   const SurfaceMesh i = boolean_intersection(box(Vec3(0, 0, 0), Vec3(2, 2, 2)), box(Vec3(1, 1, 1), Vec3(3, 3, 3)));
   expect_closed_outward(i, 1, 2);
   EXPECT_NEAR(analyse(i).volume, 1.0, 1e-12);
-  // Boxes sharing a face merge into one.
+  // Boxes sharing a face merge into one: after the flat-region clean-up exactly a box again.
   const SurfaceMesh touching = boolean_union(box(Vec3(0, 0, 0), Vec3(1, 1, 1)), box(Vec3(1, 0, 0), Vec3(2, 1, 1)));
   expect_closed_outward(touching, 1, 2);
   EXPECT_NEAR(analyse(touching).volume, 2.0, 1e-12);
+  EXPECT_EQ(touching.vertices.size(), 8u);
+  EXPECT_EQ(touching.triangles.size(), 12u);
 }
 
 TEST(Shapes, PlateWithHoleByDifferenceIsGenusOne) {
@@ -248,7 +250,52 @@ TEST(Shapes, PlateWithHoleByDifferenceIsGenusOne) {
                                                cylinder(Vec3(2, 2, -1), Vec3(0, 0, 3), 1.0, n));
   expect_closed_outward(plate, 1, 0);
   EXPECT_FALSE(self_intersects(plate));
+  // Box corners and the two hole rings only; each annulus is V + 2 - 2 = n + 4 triangles, the
+  // box sides 2 each, the hole 2 per facet.
+  EXPECT_EQ(plate.vertices.size(), 8u + 2u * n);
+  EXPECT_EQ(plate.triangles.size(), 2u * (n + 4) + 8u + 2u * n);
   EXPECT_NEAR(analyse(plate).volume, 16.0 - 0.5 * n * std::sin(2.0 * kPi / n), 1e-12);
+}
+
+TEST(Shapes, FlatRegionsAreRetriangulatedWithoutMovingVertices) {
+  // Cylinder caps: the fan centres lie inside flat regions and go; each cap becomes n - 2
+  // triangles on its ring; the side quads (not coplanar with each other) stay 2 triangles.
+  const int n = 12;
+  const SurfaceMesh c = cylinder(Vec3(0, 0, 0), Vec3(0, 0, 2), 1.0, n);
+  const SurfaceMesh r = retriangulated_flat_regions(c);
+  EXPECT_EQ(r.vertices.size(), 2u * n);
+  EXPECT_EQ(r.triangles.size(), 2u * n + 2u * (n - 2));
+  expect_closed_outward(r, 1, 2);
+  EXPECT_NEAR(analyse(r).volume, analyse(c).volume, 1e-12);
+  std::set<std::array<double, 3>> before, after;
+  for (const auto& v : c.vertices) before.insert({v.x(), v.y(), v.z()});
+  for (const auto& v : r.vertices) after.insert({v.x(), v.y(), v.z()});
+  for (const auto& p : after) EXPECT_EQ(before.count(p), 1u);  // no vertex moved or was added
+  // Idempotent, and a mesh with nothing to improve is unchanged in size.
+  EXPECT_EQ(retriangulated_flat_regions(r).triangles.size(), r.triangles.size());
+  EXPECT_EQ(retriangulated_flat_regions(box(Vec3(0, 0, 0), Vec3(1, 1, 1))).triangles.size(), 12u);
+  // A face split into a fan of slivers at collinear edge points.
+  SurfaceMesh strip;
+  const int k = 10;
+  for (int i = 0; i <= k; ++i) strip.vertices.emplace_back(static_cast<double>(i) / k, 0.0, 0.0);
+  strip.vertices.emplace_back(0.0, 1.0, 0.0);
+  strip.vertices.emplace_back(1.0, 1.0, 0.0);
+  strip.vertices.emplace_back(0.5, 0.5, -1.0);  // apex below: a closed pyramid-like solid
+  const int top_left = k + 1, top_right = k + 2, apex = k + 3;
+  for (int i = 0; i < k; ++i) strip.triangles.push_back({i, i + 1, top_right});  // z = 0, facing +z
+  strip.triangles.push_back({0, top_right, top_left});
+  for (int i = 0; i < k; ++i) strip.triangles.push_back({i + 1, i, apex});
+  strip.triangles.push_back({top_right, k, apex});
+  strip.triangles.push_back({top_left, top_right, apex});
+  strip.triangles.push_back({0, top_left, apex});
+  ASSERT_TRUE(analyse(strip).closed_oriented);
+  const SurfaceMesh cleaned = retriangulated_flat_regions(strip);
+  expect_closed_outward(cleaned, 1, 2);
+  EXPECT_NEAR(analyse(cleaned).volume, analyse(strip).volume, 1e-12);
+  // The edge points lie on the straight border of just the top and the front face, so they go:
+  // a square on top (2 triangles), the front triangle and the three single-triangle sides.
+  EXPECT_EQ(cleaned.vertices.size(), 5u);
+  EXPECT_EQ(cleaned.triangles.size(), 6u);
 }
 
 TEST(Shapes, BooleanRejectsOpenOrInvertedOperands) {
@@ -284,6 +331,8 @@ TEST(Shapes, CrankshaftQuarter) {
   maybe_write_stl(s, "crankshaft_quarter");
   expect_closed_outward(s, 1, 2);
   EXPECT_FALSE(self_intersects(s));
+  // Flat regions are already clean: a second pass changes nothing.
+  EXPECT_EQ(retriangulated_flat_regions(s).triangles.size(), s.triangles.size());
   const double analytic = crank_analytic_volume(p);
   EXPECT_NEAR(analyse(s).volume, analytic, 0.01 * analytic);
   EXPECT_LT(analyse(s).volume, analytic);  // inscribed polygons
