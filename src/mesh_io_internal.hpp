@@ -1,0 +1,65 @@
+#pragma once
+// Shared pieces of the mesh writers and readers (src/mesh_io_*.cpp); not a public interface.
+#include <functional>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "src/mesh_io.hpp"
+
+namespace hf::mesh_io_detail {
+
+struct NodeSet {
+  std::string name;
+  std::vector<int> nodes;  // 0-based, ascending
+};
+
+struct FaceSet {
+  std::string name;
+  int patch = -1;                         // -1: the unassigned quads
+  std::vector<std::pair<int, int>> faces;  // (hex, local face into kHexFaces), ascending
+  std::vector<Quad> quads;                 // the same faces' outward node loops
+};
+
+// What every FE format exports besides nodes and hexes.
+struct ExportSets {
+  std::vector<BoundaryQuad> quads;
+  std::vector<int> quad_patch;          // per quad
+  std::vector<FaceSet> patch_faces;     // one per patch present, ascending id; unassigned last
+  std::vector<NodeSet> patch_nodes;     // same order as patch_faces
+  std::vector<NodeSet> curve_nodes;     // ascending curve id
+};
+
+// Throws InvariantError / OptionError for an inconsistent mesh or options.
+void validate_for_writing(const HexMesh& mesh, const MeshWriteOptions& options);
+ExportSets build_export_sets(const HexMesh& mesh, const MeshWriteOptions& options);
+
+// Runs body(temp_path) for a temporary file next to `path`, then renames it over `path`.
+// Any exception (or a failed rename) removes the temporary; non-hf errors become IoError.
+void write_atomically(const std::string& path, const std::function<void(const std::string& temp_path)>& body);
+// The same for text formats: body writes into a stream; stream failures become IoError.
+void write_text_atomically(const std::string& path, const std::function<void(std::ostream& out)>& body);
+
+// Shortest round-trip decimal form, independent of the C locale.
+std::string format_double(double v);
+
+// Per-node values written as point data / used for sets.
+int node_patch_id(const HexMesh& mesh, int node);     // Surface nodes: their patch id, else -1
+int node_curve_id(const HexMesh& mesh, int node);     // Curve nodes: their curve id, else -1
+int node_junction_id(const HexMesh& mesh, int node);  // Junction nodes: their id, else -1
+NodeRole node_role(const HexMesh& mesh, int node);
+
+void write_vtu(const std::string& path, const HexMesh& mesh, const MeshWriteOptions& options);
+void write_msh(const std::string& path, const HexMesh& mesh, const MeshWriteOptions& options);
+void write_inp(const std::string& path, const HexMesh& mesh, const MeshWriteOptions& options);
+void write_k(const std::string& path, const HexMesh& mesh, const MeshWriteOptions& options);
+void write_exodus(const std::string& path, const HexMesh& mesh, const MeshWriteOptions& options);
+
+HexMesh read_vtu(const std::string& path);
+HexMesh read_inp(const std::string& path);
+
+// Whole file as bytes; IoError if it cannot be read.
+std::string read_file_bytes(const std::string& path);
+
+}  // namespace hf::mesh_io_detail

@@ -1,0 +1,111 @@
+#!/usr/bin/python3
+"""Open a hexforge .vtu or Exodus file with VTK's own readers and check it.
+
+Usage: vtk_check.py FILE NPOINTS NCELLS [--arrays a,b,...] [--rewrite DIR]
+
+Checks that VTK reads NPOINTS points and NCELLS cells, all VTK_HEXAHEDRON, that every hex has a
+positive volume (vtkMeshQuality, Verdict) and a positive minimum corner Jacobian, and that the
+named cell-data arrays exist. With --rewrite (vtu only) it saves the grid again in the encodings
+VTK writes (ascii, inline base64, appended raw and base64, UInt32 and UInt64 headers) so the C++
+reader can be tested on files a real writer produced. Exit code 0 = all good; messages on stderr.
+"""
+import os
+import sys
+
+
+def fail(msg):
+    sys.stderr.write('vtk_check: ' + msg + '\n')
+    sys.exit(1)
+
+
+def main(argv):
+    try:
+        import vtk
+    except ImportError:
+        fail('python3-vtk9 is not installed: apt-get install python3-vtk9')
+    if len(argv) < 4:
+        fail(__doc__)
+    path, npoints, ncells = argv[1], int(argv[2]), int(argv[3])
+    arrays, rewrite = [], None
+    i = 4
+    while i < len(argv):
+        if argv[i] == '--arrays':
+            arrays = [a for a in argv[i + 1].split(',') if a]
+            i += 2
+        elif argv[i] == '--rewrite':
+            rewrite = argv[i + 1]
+            i += 2
+        else:
+            fail('unknown argument ' + argv[i])
+    if path.endswith('.vtu'):
+        r = vtk.vtkXMLUnstructuredGridReader()
+        r.SetFileName(path)
+        r.Update()
+        if r.GetErrorCode() != 0:
+            fail('vtkXMLUnstructuredGridReader reported error code %d' % r.GetErrorCode())
+        grid = r.GetOutput()
+    else:
+        r = vtk.vtkExodusIIReader()
+        r.SetFileName(path)
+        r.UpdateInformation()
+        r.SetAllArrayStatus(vtk.vtkExodusIIReader.ELEM_BLOCK, 1)
+        for k in range(r.GetNumberOfElementResultArrays()):
+            r.SetElementResultArrayStatus(r.GetElementResultArrayName(k), 1)
+        r.Update()
+        append = vtk.vtkAppendFilter()  # the element blocks, as one grid
+        it = r.GetOutput().NewIterator()
+        it.InitTraversal()
+        while not it.IsDoneWithTraversal():
+            append.AddInputData(it.GetCurrentDataObject())
+            it.GoToNextItem()
+        append.Update()
+        grid = append.GetOutput()
+        nsets = r.GetNumberOfObjects(vtk.vtkExodusIIReader.NODE_SET)
+        ssets = r.GetNumberOfObjects(vtk.vtkExodusIIReader.SIDE_SET)
+        print('exodus node sets %d side sets %d' % (nsets, ssets))
+    if grid is None or grid.GetNumberOfPoints() != npoints:
+        fail('expected %d points, VTK read %s' % (npoints, grid.GetNumberOfPoints() if grid else None))
+    if grid.GetNumberOfCells() != ncells:
+        fail('expected %d cells, VTK read %d' % (ncells, grid.GetNumberOfCells()))
+    for c in range(ncells):
+        if grid.GetCellType(c) != vtk.VTK_HEXAHEDRON:
+            fail('cell %d has VTK type %d, not a hexahedron' % (c, grid.GetCellType(c)))
+    for name in arrays:
+        if grid.GetCellData().GetArray(name) is None:
+            fail('cell data array %s missing' % name)
+    for measure in ('Volume', 'Jacobian'):
+        q = vtk.vtkMeshQuality()
+        q.SetInputData(grid)
+        getattr(q, 'SetHexQualityMeasureTo' + measure)()
+        q.Update()
+        a = q.GetOutput().GetCellData().GetArray('Quality')
+        worst = min((a.GetValue(c) for c in range(ncells)), default=1.0)
+        if not worst > 0:
+            fail('a hex has non-positive %s %g: wrong node order' % (measure, worst))
+        print('min %s %g' % (measure, worst))
+    if rewrite:
+        os.makedirs(rewrite, exist_ok=True)
+        variants = [('ascii', 'Ascii', False, 64), ('binary32', 'Binary', False, 32),
+                    ('appended64', 'Appended', False, 64), ('appended_b64_32', 'Appended', True, 32),
+                    ('binary64', 'Binary', False, 64)]
+        for name, mode, encode, header in variants:
+            w = vtk.vtkXMLUnstructuredGridWriter()
+            w.SetInputData(grid)
+            w.SetFileName(os.path.join(rewrite, name + '.vtu'))
+            getattr(w, 'SetDataModeTo' + mode)()
+            w.SetCompressorTypeToNone()
+            w.SetEncodeAppendedData(1 if encode else 0)
+            getattr(w, 'SetHeaderTypeToUInt%d' % header)()
+            if w.Write() != 1:
+                fail('vtkXMLUnstructuredGridWriter failed for ' + name)
+        w = vtk.vtkXMLUnstructuredGridWriter()
+        w.SetInputData(grid)
+        w.SetFileName(os.path.join(rewrite, 'zlib.vtu'))
+        w.SetCompressorTypeToZLib()
+        w.Write()
+    print('ok')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv))
