@@ -157,12 +157,18 @@ std::vector<int> quad_patches(const BoundaryGraph& g, const std::vector<NodeCons
 
 // One enveloping operation: a new hex on every boundary quad, top nodes shared within the sectors
 // that the exposed edges cut around each boundary node (see the header).
+// checked: the boundary graph of a mesh whose boundary and paths were just verified; nullptr makes
+// this function verify them itself.
 EnvelopeLayer slit_envelope(const HexMesh& mesh, const std::vector<CharacteristicPath>& paths, Exposure exposure,
-                            HexLayer layer, const std::string& stage) {
-  require_closed_manifold(mesh, stage + " input");
+                            HexLayer layer, const std::string& stage, const BoundaryGraph* checked) {
+  BoundaryGraph own;
+  if (!checked) {
+    require_closed_manifold(mesh, stage + " input");
+    own = boundary_graph(mesh);
+    require_paths_on_boundary(own, mesh, paths, stage + " input");
+  }
+  const BoundaryGraph& g = checked ? *checked : own;
   const std::vector<NodeConstraint> input_constraints = constraints_of(mesh);
-  const BoundaryGraph g = boundary_graph(mesh);
-  require_paths_on_boundary(g, mesh, paths, stage + " input");
 
   const int n = mesh.node_count();
   const int nq = static_cast<int>(g.quads.size());
@@ -273,25 +279,36 @@ EnvelopeLayer slit_envelope(const HexMesh& mesh, const std::vector<Characteristi
   return out;
 }
 
-void check_step(const HexMesh& m, const std::vector<CharacteristicPath>& paths, int euler, const std::string& stage) {
-  const TopologyReport r = check_topology(m);
+std::vector<ElementType> types_from_quads(const HexMesh& mesh, const std::vector<BoundaryQuad>& quads);
+
+struct CheckedMesh {
+  TopologyReport topology;
+  BoundaryGraph graph;
+};
+
+CheckedMesh check_step(const HexMesh& m, const std::vector<CharacteristicPath>& paths, int euler,
+                       const std::string& stage) {
+  CheckedMesh checked{check_topology(m), boundary_graph(m)};
+  const TopologyReport& r = checked.topology;
   if (!r.closed_manifold())
     throw InvariantError("after " + stage + ": the boundary is not a closed 2-manifold: " + r.describe());
   if (r.euler_characteristic != euler)
     throw InvariantError("after " + stage + ": the boundary Euler characteristic changed from " +
                          std::to_string(euler) + " to " + std::to_string(r.euler_characteristic));
-  const int d = path_defects(m, paths);
+  const int d = path_defects_in(checked.graph, m.node_count(), paths);
   if (d > 0)
     throw InvariantError("after " + stage + ": " + std::to_string(d) +
                          " characteristic path node(s) or edge(s) left the boundary");
+  return checked;
 }
 
 // Starting geometry of a double enveloping (Step 3); see the header.
-void place_double(HexMesh& m, const EnvelopeLayer& step1, const EnvelopeLayer& step2, int primitive_nodes,
-                  int primitive_hexes, const Domain& domain, const EnvelopeOptions& options) {
+void place_double(HexMesh& m, const EnvelopeLayer& step1, const std::vector<BoundaryQuad>& step1_quads,
+                  const EnvelopeLayer& step2, int primitive_nodes, int primitive_hexes, const Domain& domain,
+                  const EnvelopeOptions& options) {
   const int n1 = step1.mesh.node_count();
   std::vector<char> slit_node(primitive_nodes, 0);  // primitive node still on the boundary after Step 1
-  for (const auto& q : boundary_quads(step1.mesh))
+  for (const auto& q : step1_quads)
     for (int v : q.nodes)
       if (v < primitive_nodes) slit_node[v] = 1;
 
@@ -313,24 +330,25 @@ void place_double(HexMesh& m, const EnvelopeLayer& step1, const EnvelopeLayer& s
       }
     }
   }
-  std::vector<Vec3> base_point(n1);
-  for (int x = 0; x < n1; ++x) {
-    const int v = step1.stands_over[x];
-    base_point[x] = m.positions[v];
-    if (x >= primitive_nodes && slit_node[v] && length_count[x] > 0) {
-      const double len = length_sum[x] / length_count[x];
-      if (dir_sum[x].norm() > 1e-9) base_point[x] += options.slit_offset_fraction * len * dir_sum[x].normalized();
-    }
-  }
+  // Outer nodes over slit nodes first: the outer nodes of the slit's sides start from them.
   std::vector<int> outer_of(n1, -1);
-  for (int o = n1; o < m.node_count(); ++o) {
-    const int x = step2.stands_over[o];
-    outer_of[x] = o;
-    m.positions[o] = constraint_target(domain, base_point[x], m.constraints[o]);
-  }
+  for (int o = n1; o < m.node_count(); ++o) outer_of[step2.stands_over[o]] = o;
+  for (int v = 0; v < primitive_nodes; ++v)
+    if (outer_of[v] >= 0) m.positions[outer_of[v]] = constraint_target(domain, m.positions[v], m.constraints[outer_of[v]]);
   for (int t = primitive_nodes; t < n1; ++t) {
-    const Vec3 outer = outer_of[t] >= 0 ? m.positions[outer_of[t]] : base_point[t];
-    m.positions[t] = base_point[t] + options.first_layer_fraction * (outer - base_point[t]);
+    const int v = step1.stands_over[t];
+    Vec3 inner = m.positions[v];  // base point of the Step-1 node
+    Vec3 query = inner;           // where its outer node's target is sought from
+    if (slit_node[v] && length_count[t] > 0 && dir_sum[t].norm() > 1e-9) {
+      // Both ends shift into the sector: the inner one from the slit node, the outer one from the
+      // slit node's own target (on the curve), so a slit opens on convex and concave creases alike.
+      const Vec3 shift = options.slit_offset_fraction * (length_sum[t] / length_count[t]) * dir_sum[t].normalized();
+      inner += shift;
+      query = m.positions[outer_of[v]] + shift;
+    }
+    Vec3 outer = inner;
+    if (outer_of[t] >= 0) outer = m.positions[outer_of[t]] = constraint_target(domain, query, m.constraints[outer_of[t]]);
+    m.positions[t] = inner + options.first_layer_fraction * (outer - inner);
   }
 }
 
@@ -345,8 +363,9 @@ std::string TypeCounts::describe() const {
   return s.str();
 }
 
-std::vector<ElementType> boundary_element_types(const HexMesh& mesh) {
-  const auto quads = boundary_quads(mesh);
+namespace {
+
+std::vector<ElementType> types_from_quads(const HexMesh& mesh, const std::vector<BoundaryQuad>& quads) {
   const bool has_roles = mesh.constraints.size() == mesh.positions.size();
   std::vector<char> boundary_node(mesh.positions.size(), 0);
   std::vector<int> boundary_faces(mesh.hexes.size(), 0);
@@ -376,6 +395,12 @@ std::vector<ElementType> boundary_element_types(const HexMesh& mesh) {
   return types;
 }
 
+}  // namespace
+
+std::vector<ElementType> boundary_element_types(const HexMesh& mesh) {
+  return types_from_quads(mesh, boundary_quads(mesh));
+}
+
 TypeCounts count_types(const std::vector<ElementType>& types) {
   TypeCounts c;
   for (ElementType t : types) switch (t) {
@@ -393,16 +418,16 @@ TypeCounts classify_boundary_elements(const HexMesh& mesh) { return count_types(
 // ---- Single operations --------------------------------------------------------------------------
 
 EnvelopeLayer envelope_mode1(const HexMesh& mesh, const std::vector<CharacteristicPath>& paths, HexLayer layer) {
-  return slit_envelope(mesh, paths, Exposure::None, layer, "Mode 1 enveloping");
+  return slit_envelope(mesh, paths, Exposure::None, layer, "Mode 1 enveloping", nullptr);
 }
 
 EnvelopeLayer envelope_mode2(const HexMesh& mesh, const std::vector<CharacteristicPath>& paths, HexLayer layer) {
-  return slit_envelope(mesh, paths, Exposure::All, layer, "Mode 2 enveloping");
+  return slit_envelope(mesh, paths, Exposure::All, layer, "Mode 2 enveloping", nullptr);
 }
 
 EnvelopeLayer envelope_nonisomorphic(const HexMesh& mesh, const std::vector<CharacteristicPath>& paths,
                                      HexLayer layer) {
-  return slit_envelope(mesh, paths, Exposure::Characteristic, layer, "non-isomorphic enveloping");
+  return slit_envelope(mesh, paths, Exposure::Characteristic, layer, "non-isomorphic enveloping", nullptr);
 }
 
 int path_defects(const HexMesh& mesh, const std::vector<CharacteristicPath>& paths) {
@@ -441,17 +466,16 @@ void validate(const EnvelopeOptions& options) {
 EnvelopeResult envelope(const HexMesh& primitive, const std::vector<CharacteristicPath>& paths, const Domain* domain,
                         const EnvelopeOptions& options) {
   validate(options);
-  require_closed_manifold(primitive, "envelope input");
-  {
-    const BoundaryGraph g = boundary_graph(primitive);
-    require_paths_on_boundary(g, primitive, paths, "envelope input");
-  }
-  const TopologyReport before = check_topology(primitive);
+  CheckedMesh input{check_topology(primitive), boundary_graph(primitive)};
+  const TopologyReport& before = input.topology;
+  if (!before.closed_manifold())
+    throw InvariantError("envelope input: the primitive mesh boundary is not a closed 2-manifold: " + before.describe());
+  require_paths_on_boundary(input.graph, primitive, paths, "envelope input");
 
   EnvelopeResult result;
   EnvelopeReport& r = result.report;
   r.scheme = options.scheme;
-  r.types_primitive = classify_boundary_elements(primitive);
+  r.types_primitive = count_types(types_from_quads(primitive, input.graph.quads));
   r.hexes_primitive = primitive.hex_count();
   r.nodes_primitive = primitive.node_count();
   r.boundary_quads_primitive = before.boundary_quads;
@@ -463,23 +487,32 @@ EnvelopeResult envelope(const HexMesh& primitive, const std::vector<Characterist
     r.characteristic_edges = static_cast<int>(std::unique(keys.begin(), keys.end()) - keys.begin());
   }
 
+  std::vector<ElementType> types;  // of the returned mesh (positions do not change types)
   switch (options.scheme) {
     case EnvelopeScheme::None: {
       result.mesh = primitive;
       result.mesh.constraints = constraints_of(primitive);
       result.mesh.layer = layers_of(primitive);
       result.paths = paths;
+      r.topology_final = before;
+      types = types_from_quads(primitive, input.graph.quads);
       r.types_after_step1 = r.types_after_step2 = r.types_primitive;
+      r.hexes_after_step1 = primitive.hex_count();
+      r.nodes_after_step1 = primitive.node_count();
       break;
     }
     case EnvelopeScheme::Mode1: {
-      EnvelopeLayer l1 = envelope_mode1(primitive, paths, HexLayer::EnvelopeStep1);
-      check_step(l1.mesh, l1.paths, r.euler_characteristic, "Mode 1 enveloping");
+      EnvelopeLayer l1 = slit_envelope(primitive, paths, Exposure::None, HexLayer::EnvelopeStep1, "Mode 1", &input.graph);
+      const CheckedMesh c1 = check_step(l1.mesh, l1.paths, r.euler_characteristic, "Mode 1 enveloping");
+      r.topology_final = c1.topology;
+      types = types_from_quads(l1.mesh, c1.graph.quads);
+      r.types_after_step1 = r.types_after_step2 = count_types(types);
+      r.hexes_after_step1 = l1.mesh.hex_count();
+      r.nodes_after_step1 = l1.mesh.node_count();
       if (domain)
         for (int o = primitive.node_count(); o < l1.mesh.node_count(); ++o)
           l1.mesh.positions[o] =
               constraint_target(*domain, primitive.positions[l1.stands_over[o]], l1.mesh.constraints[o]);
-      r.types_after_step1 = r.types_after_step2 = classify_boundary_elements(l1.mesh);
       result.mesh = std::move(l1.mesh);
       result.paths = std::move(l1.paths);
       break;
@@ -487,46 +520,43 @@ EnvelopeResult envelope(const HexMesh& primitive, const std::vector<Characterist
     case EnvelopeScheme::DoubleMode2:
     case EnvelopeScheme::DoubleNonIsomorphic: {
       const bool mode2 = options.scheme == EnvelopeScheme::DoubleMode2;
-      const EnvelopeLayer l1 = mode2 ? envelope_mode2(primitive, paths, HexLayer::EnvelopeStep1)
-                                     : envelope_nonisomorphic(primitive, paths, HexLayer::EnvelopeStep1);
       const std::string step1_name = mode2 ? "Step 1 (Mode 2)" : "Step 1 (non-isomorphic)";
-      check_step(l1.mesh, l1.paths, r.euler_characteristic, step1_name);
-      r.types_after_step1 = classify_boundary_elements(l1.mesh);
+      const EnvelopeLayer l1 = slit_envelope(primitive, paths, mode2 ? Exposure::All : Exposure::Characteristic,
+                                             HexLayer::EnvelopeStep1, step1_name, &input.graph);
+      const CheckedMesh c1 = check_step(l1.mesh, l1.paths, r.euler_characteristic, step1_name);
+      r.types_after_step1 = count_types(types_from_quads(l1.mesh, c1.graph.quads));
       r.hexes_after_step1 = l1.mesh.hex_count();
       r.nodes_after_step1 = l1.mesh.node_count();
       r.exposed_edges = l1.exposed_edges;
       r.capped_path_ends = l1.capped_path_ends;
 
-      EnvelopeLayer l2 = envelope_mode1(l1.mesh, l1.paths, HexLayer::EnvelopeStep2);
-      check_step(l2.mesh, l2.paths, r.euler_characteristic, "Step 2 (Mode 1)");
-      r.types_after_step2 = classify_boundary_elements(l2.mesh);
+      EnvelopeLayer l2 = slit_envelope(l1.mesh, l1.paths, Exposure::None, HexLayer::EnvelopeStep2, "Step 2", &c1.graph);
+      const CheckedMesh c2 = check_step(l2.mesh, l2.paths, r.euler_characteristic, "Step 2 (Mode 1)");
+      r.topology_final = c2.topology;
+      types = types_from_quads(l2.mesh, c2.graph.quads);
+      r.types_after_step2 = count_types(types);
       if (domain)
-        place_double(l2.mesh, l1, l2, primitive.node_count(), primitive.hex_count(), *domain, options);
+        place_double(l2.mesh, l1, c1.graph.quads, l2, primitive.node_count(), primitive.hex_count(), *domain, options);
       result.mesh = std::move(l2.mesh);
       result.paths = std::move(l2.paths);
+      for (int h = 0; h < result.mesh.hex_count(); ++h)
+        if (types[h] != ElementType::Internal && types[h] != ElementType::Type0) r.non_type0_boundary_hexes.push_back(h);
       break;
     }
   }
-  if (options.scheme == EnvelopeScheme::Mode1 || options.scheme == EnvelopeScheme::None) {
-    r.hexes_after_step1 = result.mesh.hex_count();
-    r.nodes_after_step1 = result.mesh.node_count();
-  }
-
-  const std::vector<ElementType> types = boundary_element_types(result.mesh);
   r.types_final = count_types(types);
-  if (options.scheme == EnvelopeScheme::DoubleMode2 || options.scheme == EnvelopeScheme::DoubleNonIsomorphic)
-    for (int h = 0; h < result.mesh.hex_count(); ++h)
-      if (types[h] != ElementType::Internal && types[h] != ElementType::Type0) r.non_type0_boundary_hexes.push_back(h);
   r.hexes_final = result.mesh.hex_count();
   r.nodes_final = result.mesh.node_count();
-  r.boundary_quads_final = static_cast<int>(boundary_quads(result.mesh).size());
+  r.boundary_quads_final = r.topology_final.boundary_quads;
   r.geometry_placed = domain != nullptr && options.scheme != EnvelopeScheme::None;
   for (int h = primitive.hex_count(); h < result.mesh.hex_count(); ++h) {
     ++r.new_hexes;
     const HexCorners x = hex_corners(result.mesh, h);
     if (hex_volume(x) > 0.0) ++r.new_hexes_positive_volume;
     if (hex_jacobian(x) > 0.0) ++r.new_hexes_positive_jacobians;
-    r.new_hexes_min_scaled_jacobian = std::min(r.new_hexes_min_scaled_jacobian, hex_scaled_jacobian(x));
+    const double sj = hex_scaled_jacobian(x);
+    if (!is_verdict_sentinel(QualityMetric::ScaledJacobian, sj))
+      r.new_hexes_min_scaled_jacobian = std::min(r.new_hexes_min_scaled_jacobian, sj);
   }
   return result;
 }

@@ -145,6 +145,7 @@ struct EnvelopeReport {
   int hexes_final = 0, nodes_final = 0;
   int boundary_quads_primitive = 0, boundary_quads_final = 0;
   int euler_characteristic = 0;  // of the boundary; every step keeps it (checked)
+  TopologyReport topology_final;  // check_topology() of the returned mesh
   int characteristic_edges = 0;  // distinct primitive edges on a path
   int exposed_edges = 0;         // primitive edges slit by Step 1 (characteristic + end caps, or all)
   int capped_path_ends = 0;      // isolated path ends closed by an end cap
@@ -154,7 +155,8 @@ struct EnvelopeReport {
   int new_hexes = 0;
   int new_hexes_positive_volume = 0;     // exact trilinear volume > 0 (hex_volume)
   int new_hexes_positive_jacobians = 0;  // Verdict Jacobian > 0: every corner (and the centre) positive
-  double new_hexes_min_scaled_jacobian = 1.0;  // Verdict scaled Jacobian, over the new hexes
+  // Verdict scaled Jacobian over the new hexes that have no collapsed edge (those count as not positive above).
+  double new_hexes_min_scaled_jacobian = 1.0;
 };
 
 struct EnvelopeResult {

@@ -22,7 +22,7 @@ struct BoxCase {
 BoxCase box_case(int n, double h = 1.0) {
   BoxCase b;
   b.mesh = test::block_mesh(n, n, n, h);
-  b.paths = test::label_box_block(b.mesh, Vec3::Zero(), Vec3::Constant(n * h));
+  b.paths = test::label_prism_block(b.mesh, test::EnvelopePrismDomain::box(Vec3::Zero(), Vec3::Constant(n * h)));
   return b;
 }
 
@@ -391,15 +391,16 @@ TEST(EnvelopeDouble, NoneReturnsThePrimitive) {
 TEST(EnvelopeGeometry, BoxDomainGivesPositiveVolumesAndOuterNodesOnTheSurface) {
   // The primitive 3x3x3 block [0,3]^3 inside the domain box [-0.5,3.5]^3.
   const BoxCase b = box_case(3);
-  const test::EnvelopeBoxDomain domain(Vec3::Constant(-0.5), Vec3::Constant(3.5));
+  const auto domain = test::EnvelopePrismDomain::box(Vec3::Constant(-0.5), Vec3::Constant(3.5));
   for (EnvelopeScheme s : {EnvelopeScheme::Mode1, EnvelopeScheme::DoubleMode2, EnvelopeScheme::DoubleNonIsomorphic}) {
     const EnvelopeResult r = envelope(b.mesh, b.paths, &domain, scheme(s));
     SCOPED_TRACE(std::string(envelope_scheme_name(s)));
     EXPECT_TRUE(r.report.geometry_placed);
     EXPECT_EQ(r.report.new_hexes, r.mesh.hex_count() - 27);
-    // Most new hexes start with positive volume, and with all corners positive.
-    EXPECT_GE(r.report.new_hexes_positive_volume, 0.9 * r.report.new_hexes);
-    EXPECT_GE(r.report.new_hexes_positive_jacobians, 0.9 * r.report.new_hexes);
+    // On a box every new hex starts with positive volume and all corners positive.
+    EXPECT_EQ(r.report.new_hexes_positive_volume, r.report.new_hexes);
+    EXPECT_EQ(r.report.new_hexes_positive_jacobians, r.report.new_hexes);
+    EXPECT_GT(r.report.new_hexes_min_scaled_jacobian, 0.1);
     for (int v = 0; v < r.mesh.node_count(); ++v) {
       const NodeConstraint& c = r.mesh.constraints[v];
       if (c.role == NodeRole::Interior) continue;
@@ -415,6 +416,27 @@ TEST(EnvelopeGeometry, BoxDomainGivesPositiveVolumesAndOuterNodesOnTheSurface) {
     EXPECT_EQ(again.mesh.positions, r.mesh.positions);
     EXPECT_EQ(again.mesh.hexes, r.mesh.hexes);
   }
+}
+
+TEST(EnvelopeGeometry, ConcaveEdgeOfAnLShapedBlockOpensItsSlit) {
+  // 4x4x2 minus the quadrant i, j >= 2: 24 cells, 18 edge paths, a concave vertical edge at (2, 2).
+  // The domain is the same L grown by 0.5, so the concave curve lies outside the primitive's
+  // concave edge and both sides of its slit would project onto it without the slit offset.
+  HexMesh m = test::block_mesh(4, 4, 2, 1.0, [](int i, int j, int) { return i < 2 || j < 2; });
+  const auto paths = test::label_prism_block(m, test::EnvelopePrismDomain::l_shape(2, 0.0));
+  const auto domain = test::EnvelopePrismDomain::l_shape(2, 0.5);
+  const EnvelopeResult r = envelope(m, paths, &domain, {});
+  EXPECT_EQ(r.report.characteristic_edges, 2 * (4 + 2 + 2 + 2 + 2 + 4) + 6 * 2);
+  EXPECT_EQ(r.report.capped_path_ends, 0);
+  EXPECT_TRUE(r.report.non_type0_boundary_hexes.empty());
+  expect_invariants(r.mesh, r.paths, 2);
+  EXPECT_EQ(r.report.new_hexes_positive_volume, r.report.new_hexes);
+  EXPECT_EQ(r.report.new_hexes_positive_jacobians, r.report.new_hexes);
+  // Without the offset the walls of the concave slit collapse onto the curve.
+  EnvelopeOptions flat;
+  flat.slit_offset_fraction = 0.0;
+  const EnvelopeResult f = envelope(m, paths, &domain, flat);
+  EXPECT_LT(f.report.new_hexes_positive_jacobians, f.report.new_hexes);
 }
 
 // ---- Options and errors -------------------------------------------------------------------------

@@ -1,12 +1,15 @@
 #pragma once
-// Test stand-ins for the envelope stage: an analytic box Domain, and the characteristic-node
-// labelling (roles and the 12 edge paths) of a block mesh as the features stage would set it.
+// Test stand-ins for the envelope stage: an analytic Domain for a prism (a simple polygon in the
+// xy plane, counter-clockwise, extruded from z0 to z1: a box, an L-shaped block with a concave
+// edge), and the characteristic-node labelling (roles and edge paths) of a block mesh whose
+// boundary is such a prism, as the features stage would set it.
 //
-// Numbering, shared by the domain and the labelling:
-//   patch    2 * axis + side                       (side 1 = the high face)
-//   curve    4 * axis + side_b + 2 * side_c        (axis: the curve's direction; b < c the other axes)
-//   junction side_x + 2 * side_y + 4 * side_z
+// Numbering (m polygon vertices):
+//   patch    side k (edge k -> k+1) = k, top = m, bottom = m + 1
+//   curve    vertical at vertex k = k, top edge k = m + k, bottom edge k = 2m + k
+//   junction bottom vertex k = k, top vertex k = m + k
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -15,100 +18,140 @@
 
 namespace hf::test {
 
-class EnvelopeBoxDomain : public Domain {
+class EnvelopePrismDomain : public Domain {
  public:
-  EnvelopeBoxDomain(const Vec3& lo, const Vec3& hi) : lo_(lo), hi_(hi) {}
+  using Point2 = std::array<double, 2>;
+  EnvelopePrismDomain(std::vector<Point2> polygon, double z0, double z1) : poly_(std::move(polygon)), z0_(z0), z1_(z1) {}
+  // The axis-aligned box [lo, hi].
+  static EnvelopePrismDomain box(const Vec3& lo, const Vec3& hi) {
+    return EnvelopePrismDomain({{lo.x(), lo.y()}, {hi.x(), lo.y()}, {hi.x(), hi.y()}, {lo.x(), hi.y()}}, lo.z(), hi.z());
+  }
+  // L-shaped block: [0, 2a] x [0, a] united with [0, a] x [0, 2a], z in [0, a], grown by d on every side
+  // (the concave corner moves to (a + d, a + d)).
+  static EnvelopePrismDomain l_shape(double a, double d) {
+    return EnvelopePrismDomain(
+        {{-d, -d}, {2 * a + d, -d}, {2 * a + d, a + d}, {a + d, a + d}, {a + d, 2 * a + d}, {-d, 2 * a + d}}, -d, a + d);
+  }
+
+  int vertices() const { return static_cast<int>(poly_.size()); }
+  // The two end points of curve c.
+  std::array<Vec3, 2> curve_ends(int c) const {
+    const int m = vertices(), k = c % m;
+    const Point2 &p = poly_[k], &q = poly_[(k + 1) % m];
+    if (c < m) return {Vec3(p[0], p[1], z0_), Vec3(p[0], p[1], z1_)};
+    const double z = c < 2 * m ? z1_ : z0_;
+    return {Vec3(p[0], p[1], z), Vec3(q[0], q[1], z)};
+  }
 
   double signed_distance(const Vec3& p) const override {
-    const Vec3 c = 0.5 * (lo_ + hi_), e = 0.5 * (hi_ - lo_);
-    const Vec3 d = (p - c).cwiseAbs() - e;
-    return d.cwiseMax(0.0).norm() + std::min(d.maxCoeff(), 0.0);
+    const double d = (closest_on_surface(p) - p).norm();
+    return inside(p) ? -d : d;
   }
   double distance_error_world() const override { return 0.0; }
   double band_width_world() const override { return 1e30; }
+  // Stand-in only (not used by the envelope stage): the box straddles the surface if its corners
+  // disagree about inside, or the surface point closest to its centre lies in it.
   bool box_intersects_surface(const Vec3& lo, const Vec3& hi) const override {
-    const bool touches = (lo.array() <= hi_.array()).all() && (hi.array() >= lo_.array()).all();
-    const bool strictly_inside = (lo.array() > lo_.array()).all() && (hi.array() < hi_.array()).all();
-    return touches && !strictly_inside;
+    int in = 0;
+    for (int c = 0; c < 8; ++c) in += inside(Vec3(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(), c & 4 ? hi.z() : lo.z()));
+    const Vec3 s = closest_on_surface(0.5 * (lo + hi));
+    return (in != 0 && in != 8) || ((s.array() >= lo.array()).all() && (s.array() <= hi.array()).all());
   }
-  bool inside(const Vec3& p) const override { return (p.array() > lo_.array()).all() && (p.array() < hi_.array()).all(); }
+  bool inside(const Vec3& p) const override { return p.z() > z0_ && p.z() < z1_ && in_polygon(p.x(), p.y()); }
 
   Vec3 closest_on_surface(const Vec3& p) const override { return closest_on_patch(p, closest_patch(p)); }
   Vec3 closest_on_patch(const Vec3& p, int patch) const override {
-    Vec3 q = p.cwiseMax(lo_).cwiseMin(hi_);
-    const int a = patch / 2;
-    q[a] = patch % 2 ? hi_[a] : lo_[a];
-    return q;
+    const int m = vertices();
+    if (patch < m) {
+      const Point2 c = closest_on_edge(p.x(), p.y(), patch);
+      return Vec3(c[0], c[1], std::clamp(p.z(), z0_, z1_));
+    }
+    const double z = patch == m ? z1_ : z0_;
+    if (in_polygon(p.x(), p.y())) return Vec3(p.x(), p.y(), z);
+    Point2 best{};
+    double best_d = 1e300;
+    for (int k = 0; k < m; ++k) {
+      const Point2 c = closest_on_edge(p.x(), p.y(), k);
+      const double d = std::hypot(c[0] - p.x(), c[1] - p.y());
+      if (d < best_d) best = c, best_d = d;
+    }
+    return Vec3(best[0], best[1], z);
   }
   Vec3 closest_on_curve(const Vec3& p, int curve) const override {
-    const int a = curve / 4, b = (a + 1) % 3 < (a + 2) % 3 ? (a + 1) % 3 : (a + 2) % 3, c = 3 - a - b;
-    Vec3 q;
-    q[a] = std::clamp(p[a], lo_[a], hi_[a]);
-    q[b] = curve & 1 ? hi_[b] : lo_[b];
-    q[c] = curve & 2 ? hi_[c] : lo_[c];
-    return q;
+    const auto [a, b] = curve_ends(curve);
+    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    return a + t * (b - a);
   }
   Vec3 junction_position(int j) const override {
-    return Vec3(j & 1 ? hi_.x() : lo_.x(), j & 2 ? hi_.y() : lo_.y(), j & 4 ? hi_.z() : lo_.z());
+    const int m = vertices();
+    const Point2& p = poly_[j % m];
+    return Vec3(p[0], p[1], j < m ? z0_ : z1_);
   }
   int closest_patch(const Vec3& p) const override {
     int best = 0;
     double best_d = 1e300;
-    for (int k = 0; k < 6; ++k) {
+    for (int k = 0; k < patch_count(); ++k) {
       const double d = (closest_on_patch(p, k) - p).norm();
       if (d < best_d) best = k, best_d = d;
     }
     return best;
   }
-  int patch_count() const override { return 6; }
-  int curve_count() const override { return 12; }
-  int junction_count() const override { return 8; }
+  int patch_count() const override { return vertices() + 2; }
+  int curve_count() const override { return 3 * vertices(); }
+  int junction_count() const override { return 2 * vertices(); }
   Box3 bounds() const override {
     Box3 b;
-    b.extend(lo_);
-    b.extend(hi_);
+    for (const Point2& p : poly_) b.extend(Vec3(p[0], p[1], z0_)), b.extend(Vec3(p[0], p[1], z1_));
     return b;
   }
 
  private:
-  Vec3 lo_, hi_;
+  Point2 closest_on_edge(double x, double y, int k) const {
+    const Point2 &a = poly_[k], &b = poly_[(k + 1) % poly_.size()];
+    const double dx = b[0] - a[0], dy = b[1] - a[1];
+    const double t = std::clamp(((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
+    return {a[0] + t * dx, a[1] + t * dy};
+  }
+  bool in_polygon(double x, double y) const {
+    bool in = false;
+    for (size_t i = 0, j = poly_.size() - 1; i < poly_.size(); j = i++) {
+      const Point2 &a = poly_[i], &b = poly_[j];
+      if ((a[1] > y) != (b[1] > y) && x < (b[0] - a[0]) * (y - a[1]) / (b[1] - a[1]) + a[0]) in = !in;
+    }
+    return in;
+  }
+
+  std::vector<Point2> poly_;
+  double z0_, z1_;
 };
 
-// Sets the roles of the nodes on the surface of the block [lo, hi] (a block_mesh) and returns its
-// 12 edge paths, each from junction to junction in increasing coordinate, curve id = path index.
-inline std::vector<CharacteristicPath> label_box_block(HexMesh& m, const Vec3& lo, const Vec3& hi) {
-  const double tol = 1e-9 * (hi - lo).norm();
+// Sets the role of every node of `m` lying on the surface of `shape` (a prism whose surface is the
+// block's boundary) and returns one open path per curve, from junction to junction, curve id =
+// path index. Interior nodes stay Interior.
+inline std::vector<CharacteristicPath> label_prism_block(HexMesh& m, const EnvelopePrismDomain& shape) {
+  const double tol = 1e-9 * shape.bounds().diagonal();
   m.constraints.assign(m.positions.size(), {});
-  std::vector<CharacteristicPath> paths(12);
-  for (int c = 0; c < 12; ++c) paths[c].curve = c;
+  std::vector<CharacteristicPath> paths(shape.curve_count());
+  std::vector<std::vector<std::pair<double, int>>> along(shape.curve_count());
   for (int v = 0; v < m.node_count(); ++v) {
     const Vec3& p = m.positions[v];
-    int side[3], on = 0;
-    for (int a = 0; a < 3; ++a) {
-      side[a] = std::abs(p[a] - lo[a]) < tol ? 0 : std::abs(p[a] - hi[a]) < tol ? 1 : -1;
-      on += side[a] >= 0;
-    }
-    if (on == 3) {
-      m.constraints[v] = {NodeRole::Junction, side[0] + 2 * side[1] + 4 * side[2]};
-    } else if (on == 2) {
-      const int a = side[0] < 0 ? 0 : side[1] < 0 ? 1 : 2;
-      const int b = a == 0 ? 1 : 0, c = a == 2 ? 1 : 2;
-      m.constraints[v] = {NodeRole::Curve, 4 * a + side[b] + 2 * side[c]};
-    } else if (on == 1) {
-      const int a = side[0] >= 0 ? 0 : side[1] >= 0 ? 1 : 2;
-      m.constraints[v] = {NodeRole::Surface, 2 * a + side[a]};
-    }
-    if (on >= 2)
-      for (int a = 0; a < 3; ++a) {
-        // The node lies on the curve along axis a when its other two coordinates are on the box.
-        const int b = a == 0 ? 1 : 0, c = a == 2 ? 1 : 2;
-        if (side[b] >= 0 && side[c] >= 0) paths[4 * a + side[b] + 2 * side[c]].nodes.push_back(v);
+    NodeConstraint c;
+    for (int k = shape.patch_count() - 1; k >= 0; --k)
+      if ((shape.closest_on_patch(p, k) - p).norm() < tol) c = {NodeRole::Surface, k};
+    for (int k = shape.curve_count() - 1; k >= 0; --k)
+      if ((shape.closest_on_curve(p, k) - p).norm() < tol) {
+        c = {NodeRole::Curve, k};
+        const auto ends = shape.curve_ends(k);
+        along[k].push_back({(p - ends[0]).norm(), v});
       }
+    for (int k = shape.junction_count() - 1; k >= 0; --k)
+      if ((shape.junction_position(k) - p).norm() < tol) c = {NodeRole::Junction, k};
+    m.constraints[v] = c;
   }
-  for (int c = 0; c < 12; ++c) {
-    const int a = c / 4;
-    std::sort(paths[c].nodes.begin(), paths[c].nodes.end(),
-              [&](int x, int y) { return m.positions[x][a] < m.positions[y][a]; });
+  for (int k = 0; k < shape.curve_count(); ++k) {
+    std::sort(along[k].begin(), along[k].end());
+    paths[k].curve = k;
+    for (const auto& [t, v] : along[k]) paths[k].nodes.push_back(v);
   }
   return paths;
 }
