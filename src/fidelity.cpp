@@ -20,6 +20,7 @@ double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x
 
 struct Samples {
   std::vector<Vec3> random;    // area-weighted
+  std::vector<int> random_triangle;  // triangle of each random sample
   std::vector<Vec3> vertices;  // every vertex used by a triangle
 };
 
@@ -49,8 +50,41 @@ Samples sample_surface(const SurfaceMesh& s, int count, std::uint64_t seed) {
     const double r1 = std::sqrt(unit(rng)), r2 = unit(rng);
     out.random.push_back((1 - r1) * s.vertices[t[0]] + r1 * (1 - r2) * s.vertices[t[1]] +
                          r1 * r2 * s.vertices[t[2]]);
+    out.random_triangle.push_back(static_cast<int>(k));
   }
   return out;
+}
+
+// Pattern search in barycentric coordinates of triangle t, starting at p, for the point of the
+// triangle farthest from `to`: random samples underestimate a maximum, this pins it down.
+double refine_max(const SurfaceMesh& s, int t, const Vec3& p, const TriangleIndex& to) {
+  const Vec3& a = s.vertices[s.triangles[t][0]];
+  const Vec3& b = s.vertices[s.triangles[t][1]];
+  const Vec3& c = s.vertices[s.triangles[t][2]];
+  // Barycentric (u, v) of p: p = a + u (b - a) + v (c - a), by least squares.
+  Eigen::Matrix<double, 3, 2> e;
+  e.col(0) = b - a;
+  e.col(1) = c - a;
+  Eigen::Vector2d uv = (e.transpose() * e).ldlt().solve(e.transpose() * (p - a));
+  auto clamp_uv = [](Eigen::Vector2d x) {
+    x = x.cwiseMax(0.0);
+    const double sum = x.sum();
+    return sum > 1.0 ? Eigen::Vector2d(x / sum) : x;
+  };
+  uv = clamp_uv(uv);
+  double best = to.distance(a + e * uv);
+  const Eigen::Vector2d dirs[6] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, -1}, {-1, 1}};
+  for (double step = 0.125; step > 1e-9; step *= 0.5) {
+    for (bool improved = true; improved;) {
+      improved = false;
+      for (const Eigen::Vector2d& d : dirs) {
+        const Eigen::Vector2d q = clamp_uv(uv + step * d);
+        const double dq = to.distance(a + e * q);
+        if (dq > best) best = dq, uv = q, improved = true;
+      }
+    }
+  }
+  return best;
 }
 
 struct OneSided {
@@ -59,15 +93,26 @@ struct OneSided {
   int samples = 0;
 };
 
-OneSided one_sided(const Samples& from, const TriangleIndex& to) {
+constexpr int kRefinedSamples = 32;
+
+OneSided one_sided(const SurfaceMesh& from_surface, const Samples& from, const TriangleIndex& to) {
   OneSided r;
   double sum = 0.0;
-  for (const Vec3& p : from.random) {
-    const double d = to.distance(p);
+  std::vector<std::pair<double, int>> ranked;
+  ranked.reserve(from.random.size());
+  for (std::size_t i = 0; i < from.random.size(); ++i) {
+    const double d = to.distance(from.random[i]);
     r.max = std::max(r.max, d);
     sum += d;
+    ranked.emplace_back(-d, static_cast<int>(i));
   }
   for (const Vec3& p : from.vertices) r.max = std::max(r.max, to.distance(p));
+  const std::size_t top = std::min<std::size_t>(kRefinedSamples, ranked.size());
+  std::partial_sort(ranked.begin(), ranked.begin() + top, ranked.end());  // ties: smaller index first
+  for (std::size_t k = 0; k < top; ++k) {
+    const int i = ranked[k].second;
+    r.max = std::max(r.max, refine_max(from_surface, from.random_triangle[i], from.random[i], to));
+  }
   r.mean = from.random.empty() ? 0.0 : sum / static_cast<double>(from.random.size());
   r.samples = static_cast<int>(from.random.size() + from.vertices.size());
   return r;
@@ -151,9 +196,10 @@ FidelityReport measure_fidelity(const HexMesh& mesh, const SurfaceMesh& surface,
     const TriangleIndex surface_index(surface);
     const TriangleIndex boundary_index(boundary);
     // Different seeds per side so the two sample sets are independent.
-    const OneSided m2s = one_sided(sample_surface(boundary, options.surface_samples, options.seed), surface_index);
-    const OneSided s2m =
-        one_sided(sample_surface(surface, options.surface_samples, options.seed ^ 0x9e3779b97f4a7c15ull), boundary_index);
+    const OneSided m2s =
+        one_sided(boundary, sample_surface(boundary, options.surface_samples, options.seed), surface_index);
+    const OneSided s2m = one_sided(
+        surface, sample_surface(surface, options.surface_samples, options.seed ^ 0x9e3779b97f4a7c15ull), boundary_index);
     r.mesh_samples = m2s.samples;
     r.surface_samples = s2m.samples;
     r.mesh_to_surface_max = m2s.max;

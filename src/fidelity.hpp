@@ -6,8 +6,9 @@
 //
 // Surface distances: each side is sampled with area-weighted random points (deterministic for a
 // seed) plus all its vertices, and each sample's exact distance to the other side is taken
-// (hf::TriangleIndex). Maxima use every sample; means use the area-weighted random samples only,
-// so they estimate the area average of the distance.
+// (hf::TriangleIndex). Maxima use every sample, and the 32 farthest random samples are refined by
+// a pattern search inside their triangle (random points alone underestimate a maximum); means use
+// the area-weighted random samples only, so they estimate the area average of the distance.
 // Curve distances: both polylines are sampled at their vertices and at evenly spaced points on
 // every segment; each sample's exact distance to the other polyline is taken, and every local
 // maximum of the samples is refined by golden-section search (exact for the polylines here:

@@ -58,6 +58,34 @@ TEST(Fidelity, TallerBoxGivesExactHausdorffAndVolume) {
   EXPECT_NEAR(r.surface_to_mesh_mean, (4 * 0.2 + 1.6 * 0.1) / 25.6, 1.5e-3);
 }
 
+TEST(Fidelity, MaximumInsideATriangleIsFoundFromFewSamples) {
+  // Octahedron through the face centres of the block [0,2]^3. On its face x + y + z = 4 the
+  // distance to the cube boundary is min(2-x, 2-y, 2-z), largest (2/3) at the face centroid:
+  // no vertex sees it, 20 random samples alone would not, their refinement does.
+  const HexMesh m = test::block_mesh(2, 2, 2);
+  SurfaceMesh octa;
+  const Vec3 c(1, 1, 1);
+  for (int a = 0; a < 3; ++a)
+    for (double sgn : {1.0, -1.0}) {
+      Vec3 v = c;
+      v[a] += sgn;
+      octa.vertices.push_back(v);  // index 2a: +, 2a+1: -
+    }
+  for (int sx = 0; sx < 2; ++sx)
+    for (int sy = 0; sy < 2; ++sy)
+      for (int sz = 0; sz < 2; ++sz) {
+        const int x = sx, y = 2 + sy, z = 4 + sz;
+        const bool positive = (sx + sy + sz) % 2 == 0;  // an even number of minus signs
+        octa.triangles.push_back(positive ? Triangle{x, y, z} : Triangle{x, z, y});
+      }
+  ASSERT_NEAR(enclosed_volume(octa), 4.0 / 3.0, 1e-12);
+  FidelityOptions o;
+  o.surface_samples = 20;
+  const FidelityReport r = measure_fidelity(m, octa, {}, {}, o);
+  EXPECT_NEAR(r.surface_to_mesh_max, 2.0 / 3.0, 1e-7);
+  EXPECT_EQ(r.surface_samples, 26);
+}
+
 TEST(Fidelity, SameSeedSameReportOtherSeedClose) {
   const HexMesh m = test::block_mesh(2, 2, 2);
   const SurfaceMesh box = shapes::box(Vec3(0, 0, 0), Vec3(2, 2, 2.2));
