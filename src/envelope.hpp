@@ -45,15 +45,21 @@
 //
 // Starting geometry. Without a Domain every new node starts at the position of the node it stands
 // over (the paper's zero-volume layers; exact counts in tests). With a Domain (Lesson 1: give the
-// layers real thickness before fitting) each outer node starts at its constraint target
-// (constraint_target()) seen from a base point, and each Step-1 node a fraction
-// first_layer_fraction of the way from its base point to its outer node. The base point of a node
-// standing over primitive node v is v itself, except for the top nodes of a slit node v: they are
-// shifted from v into their own sector by slit_offset_fraction of the mean edge length at v, so the
-// two walls of a slit start apart (the primitive node stays, the outer node over it goes onto the
-// curve, the Step-1 and outer nodes of each side go toward their own patch). The shift also keeps a
-// Step-1 node off the straight line from the slit node to the outer node above it, which would make
-// the wall hex flat at that corner. The Mode1 scheme puts its new nodes at their targets.
+// layers real thickness before fitting) every outer node starts at its constraint target
+// (constraint_target()) and every Step-1 node first_layer_fraction of the way from its inner base
+// point to its outer node, so both layers start with real thickness:
+//   - outer node over a primitive node v (a slit node): target of its role seen from v;
+//   - Step-1 node of a sector of a non-slit node v: inner base v, outer node's target seen from v;
+//   - Step-1 node of a sector of a slit node v: both ends shift into the sector (the mean of the
+//     directions from v to the centres of the sector's quads) by slit_offset_fraction of the mean
+//     edge length at v: inner base v + shift, outer target seen from (v's outer node) + shift.
+// So the primitive path node stays, the outer node over it goes onto the curve, and each side's
+// Step-1 and outer nodes go toward their own patch: the two walls of a slit start apart on convex
+// and concave creases alike (on a concave crease, targets seen from v itself would land both sides
+// on the curve), and a Step-1 node does not sit on the line from the slit node to its outer node
+// (a flat wall corner). The Mode1 scheme puts its new nodes at their targets seen from v.
+// Measured (bench_envelope, gap 0.5 cell): every new hex starts with all corner Jacobians positive
+// on boxes and on an L-shaped block; Verdict min scaled Jacobian 0.35 (box) and 0.18 (L).
 #include <cstdint>
 #include <string>
 #include <string_view>

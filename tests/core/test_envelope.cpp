@@ -418,6 +418,21 @@ TEST(EnvelopeGeometry, BoxDomainGivesPositiveVolumesAndOuterNodesOnTheSurface) {
   }
 }
 
+TEST(EnvelopeGeometry, CappedOpenPathsStartPositive) {
+  // A 4x4x4 box with its 12 edge paths plus two open paths on the top face (Surface roles, as a
+  // path on a smooth region would be): one with two isolated ends, one from an isolated end to a
+  // box edge. Three caps; every new hex starts with all corners positive.
+  BoxCase b = box_case(4);
+  b.paths.push_back({12, {node_at(b.mesh, Vec3(1, 2, 4)), node_at(b.mesh, Vec3(2, 2, 4)), node_at(b.mesh, Vec3(3, 2, 4))}, false});
+  b.paths.push_back({13, {node_at(b.mesh, Vec3(1, 3, 4)), node_at(b.mesh, Vec3(1, 4, 4))}, false});
+  const auto domain = test::EnvelopePrismDomain::box(Vec3::Constant(-0.5), Vec3::Constant(4.5));
+  const EnvelopeResult r = envelope(b.mesh, b.paths, &domain, {});
+  EXPECT_EQ(r.report.capped_path_ends, 3);
+  EXPECT_TRUE(r.report.non_type0_boundary_hexes.empty());
+  expect_invariants(r.mesh, r.paths, 2);
+  EXPECT_EQ(r.report.new_hexes_positive_jacobians, r.report.new_hexes);
+}
+
 TEST(EnvelopeGeometry, ConcaveEdgeOfAnLShapedBlockOpensItsSlit) {
   // 4x4x2 minus the quadrant i, j >= 2: 24 cells, 18 edge paths, a concave vertical edge at (2, 2).
   // The domain is the same L grown by 0.5, so the concave curve lies outside the primitive's
