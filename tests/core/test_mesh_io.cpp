@@ -703,7 +703,7 @@ TEST(MeshIoInterop, VtkReadsOurExodus) {
   write_mesh((d / "m.exo").string(), m, opt);
   const std::string cmd = "/usr/bin/python3 " + interop_script("vtk_check.py") + " " + (d / "m.exo").string() + " " +
                           std::to_string(m.node_count()) + " " + std::to_string(m.hex_count()) +
-                          " --arrays scaled_jacobian,oddy,layer,boundary_type";
+                          " --arrays scaled_jacobian,oddy,layer,boundary_type --box-side-sets";
   EXPECT_EQ(run(cmd), 0) << cmd;
 }
 

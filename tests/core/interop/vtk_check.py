@@ -1,11 +1,13 @@
 #!/usr/bin/python3
 """Open a hexforge .vtu or Exodus file with VTK's own readers and check it.
 
-Usage: vtk_check.py FILE NPOINTS NCELLS [--arrays a,b,...] [--rewrite DIR]
+Usage: vtk_check.py FILE NPOINTS NCELLS [--arrays a,b,...] [--rewrite DIR] [--box-side-sets]
 
 Checks that VTK reads NPOINTS points and NCELLS cells, all VTK_HEXAHEDRON, that every hex has a
 positive volume (vtkMeshQuality, Verdict) and a positive minimum corner Jacobian, and that the
-named cell-data arrays exist. With --rewrite (vtu only) it saves the grid again in the encodings
+named cell-data arrays exist. With --box-side-sets (Exodus of an axis-aligned box whose patches are
+numbered -x, +x, -y, +y, -z, +z) every side set "patch_<p>", as VTK reads it, must lie on its box
+side and its faces must point out of the box. With --rewrite (vtu only) it saves the grid again in the encodings
 VTK writes (ascii, inline base64, appended raw and base64, UInt32 and UInt64 headers) so the C++
 reader can be tested on files a real writer produced. Exit code 0 = all good; messages on stderr.
 """
@@ -18,6 +20,43 @@ def fail(msg):
     sys.exit(1)
 
 
+def check_box_side_sets(vtk, path, bounds):
+    r = vtk.vtkExodusIIReader()
+    r.SetFileName(path)
+    r.UpdateInformation()
+    side = vtk.vtkExodusIIReader.SIDE_SET
+    for k in range(r.GetNumberOfObjects(side)):
+        r.SetObjectStatus(side, k, 1)
+    r.SetObjectStatus(vtk.vtkExodusIIReader.ELEM_BLOCK, 0, 0)
+    r.Update()
+    it = r.GetOutput().NewIterator()
+    it.InitTraversal()
+    seen = 0
+    while not it.IsDoneWithTraversal():
+        name = it.GetCurrentMetaData().Get(vtk.vtkCompositeDataSet.NAME())
+        d = it.GetCurrentDataObject()
+        it.GoToNextItem()
+        if not name.startswith('patch_'):
+            continue
+        seen += 1
+        p = int(name[6:])
+        axis, upper = p // 2, p % 2
+        target = bounds[2 * axis + upper]
+        for c in range(d.GetNumberOfCells()):
+            ids = d.GetCell(c).GetPointIds()
+            pts = [d.GetPoint(ids.GetId(j)) for j in range(ids.GetNumberOfIds())]
+            if any(abs(q[axis] - target) > 1e-12 for q in pts):
+                fail('side set %s face %d is not on its box side: %s' % (name, c, pts))
+            a = [pts[2][j] - pts[0][j] for j in range(3)]
+            b = [pts[3][j] - pts[1][j] for j in range(3)]
+            normal = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+            if normal[axis] * (1 if upper else -1) <= 0:
+                fail('side set %s face %d points into the box' % (name, c))
+    if seen != 6:
+        fail('expected 6 side sets patch_0..patch_5, VTK read %d' % seen)
+    print('side sets on their box sides, outward')
+
+
 def main(argv):
     try:
         import vtk
@@ -26,12 +65,15 @@ def main(argv):
     if len(argv) < 4:
         fail(__doc__)
     path, npoints, ncells = argv[1], int(argv[2]), int(argv[3])
-    arrays, rewrite = [], None
+    arrays, rewrite, box_side_sets = [], None, False
     i = 4
     while i < len(argv):
         if argv[i] == '--arrays':
             arrays = [a for a in argv[i + 1].split(',') if a]
             i += 2
+        elif argv[i] == '--box-side-sets':
+            box_side_sets = True
+            i += 1
         elif argv[i] == '--rewrite':
             rewrite = argv[i + 1]
             i += 2
@@ -63,6 +105,8 @@ def main(argv):
         nsets = r.GetNumberOfObjects(vtk.vtkExodusIIReader.NODE_SET)
         ssets = r.GetNumberOfObjects(vtk.vtkExodusIIReader.SIDE_SET)
         print('exodus node sets %d side sets %d' % (nsets, ssets))
+        if box_side_sets:
+            check_box_side_sets(vtk, path, grid.GetBounds())
     if grid is None or grid.GetNumberOfPoints() != npoints:
         fail('expected %d points, VTK read %s' % (npoints, grid.GetNumberOfPoints() if grid else None))
     if grid.GetNumberOfCells() != ncells:
