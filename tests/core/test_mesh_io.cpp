@@ -666,7 +666,7 @@ TEST(MeshIo, AbaqusErrorsNameTheLine) {
 // Real readers. They must be installed: the test fails (never skips) with what to install.
 
 void require_python_vtk() {
-  ASSERT_EQ(run("/usr/bin/python3 -c 'import vtk' > /dev/null"), 0)
+  ASSERT_EQ(run("/usr/bin/python3 -c 'import vtkmodules.vtkIOXML, vtkmodules.vtkIOExodus' > /dev/null"), 0)
       << "VTK's python module is missing: apt-get install python3-vtk9";
 }
 

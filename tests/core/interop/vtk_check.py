@@ -13,6 +13,7 @@ reader can be tested on files a real writer produced. Exit code 0 = all good; me
 """
 import os
 import sys
+import types
 
 
 def fail(msg):
@@ -57,11 +58,21 @@ def check_box_side_sets(vtk, path, bounds):
     print('side sets on their box sides, outward')
 
 
-def main(argv):
+def load_vtk():
+    """The few VTK classes used, imported module by module (import vtk loads all of VTK: slow)."""
     try:
-        import vtk
-    except ImportError:
-        fail('python3-vtk9 is not installed: apt-get install python3-vtk9')
+        from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkCompositeDataSet
+        from vtkmodules.vtkFiltersCore import vtkAppendFilter
+        from vtkmodules.vtkFiltersVerdict import vtkMeshQuality
+        from vtkmodules.vtkIOExodus import vtkExodusIIReader
+        from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader, vtkXMLUnstructuredGridWriter
+    except ImportError as e:
+        fail('VTK for python is missing (%s): apt-get install python3-vtk9' % e)
+    return types.SimpleNamespace(**{k: v for k, v in locals().items() if k != 'e'})
+
+
+def main(argv):
+    vtk = load_vtk()
     if len(argv) < 4:
         fail(__doc__)
     path, npoints, ncells = argv[1], int(argv[2]), int(argv[3])
