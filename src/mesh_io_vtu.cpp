@@ -187,6 +187,28 @@ bool next_tag(const std::string& s, std::size_t& pos, std::size_t limit, XmlTag&
   }
 }
 
+// The text directly inside an element whose start tag ends at `begin`, up to its end tag; nested
+// elements (VTK writes <InformationKey> ones inside a DataArray) are skipped with their contents.
+std::string direct_text(const std::string& s, std::size_t begin, std::size_t limit, const std::string& file) {
+  std::string text;
+  std::size_t pos = begin;
+  int depth = 0;
+  while (true) {
+    const std::size_t lt = s.find('<', pos);
+    if (lt == std::string::npos || lt >= limit) throw InputError(file, "unterminated <DataArray> element");
+    if (depth == 0) text.append(s, pos, lt - pos);
+    XmlTag t;
+    pos = lt;
+    if (!next_tag(s, pos, limit, t, file)) throw InputError(file, "unterminated <DataArray> element");
+    if (t.closing) {
+      if (depth == 0) return text;
+      --depth;
+    } else if (!t.self_closing) {
+      ++depth;
+    }
+  }
+}
+
 struct InArray {
   std::string section;
   std::map<std::string, std::string> attrs;
@@ -425,10 +447,7 @@ HexMesh read_vtu(const std::string& path) {
       InArray a;
       a.section = stack.empty() ? std::string() : stack.back();
       a.attrs = tag.attrs;
-      if (!tag.self_closing) {
-        const std::size_t lt = s.find('<', tag.end);
-        a.text = s.substr(tag.end, (lt == std::string::npos ? s.size() : lt) - tag.end);
-      }
+      if (!tag.self_closing) a.text = direct_text(s, tag.end, limit, path);
       arrays.push_back(std::move(a));
     }
     if (!tag.self_closing) stack.push_back(tag.name);

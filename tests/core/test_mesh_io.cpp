@@ -544,8 +544,11 @@ TEST(MeshIo, ReadsAsciiAndVoxelVtu) {
   // Voxel order (x fastest, then y, then z) of the unit cube.
   const std::string doc = vtu_doc(
       "byte_order=\"LittleEndian\"",
-      "<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0 0 0 1 0 1 1 0 0 0 1 1 0 1 0 1 1 "
-      "1 1 1</DataArray>",
+      // VTK writes range information inside the array; its numbers are not data.
+      "<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">\n"
+      "<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\">"
+      "<Value index=\"0\">0</Value><Value index=\"1\">1.7320508076</Value></InformationKey>\n"
+      "0 0 0 1 0 0 0 1 0 1 1 0 0 0 1 1 0 1 0 1 1 1 1 1</DataArray>",
       "<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">0 1 2 3 4 5 6 7</DataArray>",
       "<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">8</DataArray>",
       "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">11</DataArray>");
