@@ -1,0 +1,100 @@
+#pragma once
+// Stage 3 of the method: characteristic nodes. For each characteristic curve, the chain of
+// primitive-boundary edges geometrically closest to it (the paper's criterion), found by Dijkstra on
+// the boundary edge graph inside a tube around the curve; edge cost = integral along the edge of
+// (squared distance to the curve + length_weight * h^2). Junction nodes are chosen first (nearest
+// boundary node, distinct per junction); closed curves are split at three anchors and the pieces
+// joined. Paths of later curves may not use the nodes and edges of earlier ones, so paths of
+// different curves share no edge and meet only at junction nodes. Then the boundary quads are
+// flood-filled across non-path edges into regions, each mapped to the patch most of its quads are
+// closest to, and checked against the patches (every patch exactly one region).
+//
+//   CharacteristicNodes c = select_characteristic_nodes(primitive.mesh, domain, surface, features, {});
+//   if (!c.report.ok()) ...  // failures are expected outcomes, listed in the report
+//
+// Roles afterwards (in place, mesh.constraints): Junction (id = junction id) on junction nodes, Curve
+// (id = curve id) on the other path nodes (isolated end points included), Surface (id = patch of the
+// node's region) on the other boundary nodes, Interior elsewhere.
+#include <string>
+#include <vector>
+
+#include "geometry/domain.hpp"
+#include "geometry/feature_graph.hpp"
+#include "geometry/surface_mesh.hpp"
+#include "src/hex_mesh.hpp"
+
+namespace hf {
+
+struct PathOptions {
+  // Radius of the search tube around a curve, in cells (h = mean boundary edge length), > 0.
+  // Doubled, up to three times, when no path is found inside it.
+  double tube_radius_cells = 3.0;
+  // Weight of the length term in the edge cost, relative to h^2, >= 0 (breaks ties toward short paths).
+  double length_weight = 0.05;
+  // Points sampled along an edge for the squared-distance integral (trapezoid rule), in [2, 64].
+  int samples_per_edge = 5;
+  // Spacing of the samples of the Hausdorff measure, in cells, in (0, 10].
+  double hausdorff_spacing_cells = 0.25;
+  // Attempts at routing all curves, >= 1: after a failed attempt the curves that failed go first.
+  int reroute_passes = 3;
+};
+
+enum class PathFailureKind {
+  NoPath,                   // no chain of free boundary edges links the curve's end nodes
+  JunctionWithoutNode,      // no free boundary node left for a junction or end point
+  PatchWithoutRegion,       // no boundary region maps to the patch
+  PatchWithSeveralRegions,  // two or more regions map to the patch
+  RegionOffPatch,           // a region borders a curve that does not touch the region's patch
+  QuadEnclosedByCurve,      // a boundary quad has all four edges on the path of one curve
+  DoublesBack,              // an open path runs backwards along its curve by more than 1.5 cells
+};
+const char* to_string(PathFailureKind kind);
+
+struct PathFailure {
+  PathFailureKind kind = PathFailureKind::NoPath;
+  int curve = -1;    // -1 if not about a curve
+  int patch = -1;    // -1 if not about a patch
+  int junction = -1; // -1 if not about a junction
+  std::string message;  // one line, with world coordinates where useful
+};
+
+struct CurvePathReport {
+  int curve = -1;
+  int node_count = 0;                         // 0 if no path was found
+  double hausdorff_path_to_curve_world = 0.0;  // max over path samples of the distance to the curve
+  double hausdorff_curve_to_path_world = 0.0;  // max over curve samples of the distance to the path
+};
+
+struct PatchRegionReport {
+  int patch = -1;
+  int regions = 0;                    // must be 1
+  int quads = 0;                      // boundary quads in those regions
+  int quads_closer_to_other_patch = 0;  // of those, quads whose centre is closest to another patch
+};
+
+struct PathReport {
+  double cell_size_world = 0.0;  // h used for tubes and tolerances
+  int boundary_nodes = 0;
+  int boundary_quads = 0;
+  int regions = 0;
+  int routing_passes = 0;        // attempts made (the best one is kept)
+  std::vector<CurvePathReport> curves;     // one per curve
+  std::vector<PatchRegionReport> patches;  // one per patch
+  std::vector<PathFailure> failures;
+  double seconds = 0.0;
+  bool ok() const { return failures.empty(); }
+};
+
+struct CharacteristicNodes {
+  std::vector<CharacteristicPath> paths;  // one per curve, index = curve id (nodes empty if not found)
+  std::vector<int> junction_nodes;        // one per junction: mesh node id, -1 if none could be chosen
+  PathReport report;
+};
+
+// Sets mesh.constraints in place (resized to one per node); positions and hexes are not touched.
+// Throws hf::OptionError for invalid options, hf::InvariantError if the mesh boundary is not a closed
+// 2-manifold or the feature graph does not fit the surface.
+CharacteristicNodes select_characteristic_nodes(HexMesh& mesh, const Domain& domain, const SurfaceMesh& surface,
+                                                const FeatureGraph& features, const PathOptions& options = {});
+
+}  // namespace hf
