@@ -1,0 +1,129 @@
+// Smoothing benchmark: time and peak memory of smooth_mesh() on an n^3 block wrapped in one
+// pillow layer (flat start) inside the analytic box domain, every node jittered by 0.1 cell.
+// Each case runs in its own child process so that its peak RSS is its own.
+//
+//   bench_smoothing                       default preset at ~10k and ~100k hexes, every preset at ~100k
+//   bench_smoothing --sizes 10000,1000000 --presets default,local [--verbose] [--threads 2]
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "solvers/smoothing.hpp"
+#include "tests/support/smoothing_domain.hpp"
+
+namespace {
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// Smallest n with n^3 + 6 n^2 >= hexes.
+int block_size_for(long hexes) {
+  int n = 1;
+  while (static_cast<long>(n) * n * n + 6L * n * n < hexes) ++n;
+  return n;
+}
+
+double rss_mb_now() {
+  long pages = 0, resident = 0;
+  FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return resident * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
+void run_case(const std::string& preset, long target_hexes, int threads, bool verbose) {
+  const int n = block_size_for(target_hexes);
+  hf::HexMesh mesh = hf::test::pillowed_block(n);
+  hf::test::jitter_nodes(mesh, 0.1);
+  const auto box = hf::test::pillowed_block_domain(n);
+  hf::SmoothingOptions options = hf::smoothing_preset(preset);
+  options.num_threads = threads;
+  const double rss_before = rss_mb_now();
+  const auto t0 = std::chrono::steady_clock::now();
+  const hf::SmoothingReport r = hf::smooth_mesh(mesh, box, options);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double peak_mb = usage.ru_maxrss / 1024.0;
+  const int hexes = mesh.hex_count();
+  std::printf("%-12s %8d %8d %5zu %8.2f %9.1f %9.1f %8.2f %5s %7.3f %7.3f %9.2e %6d\n", preset.c_str(), hexes,
+              r.free_nodes, r.steps.size(), seconds, peak_mb, peak_mb - rss_before,
+              peak_mb * 1024.0 / hexes, r.converged ? "yes" : "no", r.min_scaled_jacobian, r.mean_scaled_jacobian,
+              r.max_violation_relative, r.initial_inverted_hexes);
+  if (verbose) {
+    for (const auto& s : r.steps)
+      std::printf("    step %d xi %-8.3g %-14s it %4d rounds %d  %6.2f s  viol max %.2e mean %.2e  SJ min %.3f mean %.3f"
+                  "  inverted %d  phi %.4g  %s\n",
+                  s.step, s.xi, s.objective_kind.c_str(), s.iterations, s.untangle_rounds, s.time_seconds,
+                  s.max_violation_relative, s.mean_violation_relative, s.min_scaled_jacobian, s.mean_scaled_jacobian,
+                  s.inverted_hexes, s.objective, s.termination.c_str());
+    std::printf("    %s; snapped %d\n", r.reason.c_str(), r.snapped_nodes);
+  }
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<long> default_sizes = {10000, 100000};
+  std::vector<std::string> presets;
+  std::vector<long> sizes;
+  bool verbose = false;
+  int threads = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--verbose") verbose = true;
+    else if (a == "--sizes" && i + 1 < argc)
+      for (const auto& s : split(argv[++i])) sizes.push_back(std::atol(s.c_str()));
+    else if (a == "--presets" && i + 1 < argc) presets = split(argv[++i]);
+    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: %s [--sizes N,N] [--presets a,b] [--threads T] [--verbose]\n", argv[0]);
+      return 2;
+    }
+  }
+  std::vector<std::pair<std::string, long>> cases;
+  if (presets.empty() && sizes.empty()) {
+    for (long s : default_sizes) cases.emplace_back("default", s);
+    for (const auto& p : hf::smoothing_preset_names())
+      if (p != "default") cases.emplace_back(p, 100000);
+  } else {
+    if (presets.empty()) presets = {"default"};
+    if (sizes.empty()) sizes = {100000};
+    for (long s : sizes)
+      for (const auto& p : presets) cases.emplace_back(p, s);
+  }
+  std::printf("%-12s %8s %8s %5s %8s %9s %9s %8s %5s %7s %7s %9s %6s\n", "preset", "hexes", "free", "steps", "time_s",
+              "peak_MB", "delta_MB", "KB/hex", "conv", "minSJ", "meanSJ", "viol_max", "inv0");
+  std::fflush(stdout);
+  for (const auto& [preset, size] : cases) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      try {
+        run_case(preset, size, threads, verbose);
+      } catch (const std::exception& e) {
+        std::printf("%-12s failed: %s\n", preset.c_str(), e.what());
+      }
+      std::fflush(stdout);
+      _exit(0);
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+  }
+  return 0;
+}

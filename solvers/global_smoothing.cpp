@@ -1,0 +1,172 @@
+// The global method: one Ceres problem whose parameter blocks are the free node positions
+// (the mesh's own storage), with a residual block per hex corner and a penalty block per
+// constrained node. Built once; xi and delta are read through pointers, so every penalty step and
+// phase re-solves the same problem.
+#include <ceres/ceres.h>
+
+#include <cmath>
+#include <memory>
+
+#include "solvers/oddy_residual.hpp"
+#include "solvers/smoothing_detail.hpp"
+
+namespace hf::smoothing_detail {
+namespace {
+
+// r = w (x - Y(x)), Y the node's closest target; see penalty_residual().
+class PenaltyCost final : public ceres::SizedCostFunction<3, 3> {
+ public:
+  PenaltyCost(const Domain& domain, NodeConstraint c, const double* weight, double fd_step)
+      : domain_(domain), c_(c), weight_(weight), fd_step_(fd_step) {}
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    penalty_residual(domain_, c_, p[0], *weight_, fd_step_, r, jacobians && jacobians[0] ? jacobians[0] : nullptr);
+    return true;
+  }
+
+ private:
+  const Domain& domain_;
+  NodeConstraint c_;
+  const double* weight_;
+  double fd_step_;
+};
+
+// Reports progress and, while untangling, stops as soon as every corner Jacobian is positive: from
+// there the pure metric takes over (the regularised one is only a way out of the tangle).
+class IterationWatch final : public ceres::IterationCallback {
+ public:
+  IterationWatch(std::function<void(int)> fn, const HexMesh* untangling_mesh, const Setup& setup)
+      : fn_(std::move(fn)), mesh_(untangling_mesh), setup_(setup) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (fn_) fn_(s.iteration);
+    if (mesh_ && min_corner_det_relative(*mesh_, setup_) > 0.0) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  std::function<void(int)> fn_;
+  const HexMesh* mesh_;
+  const Setup& setup_;
+};
+
+ceres::Problem::Options problem_options() {
+  ceres::Problem::Options o;
+  o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one shared corner cost, owned here
+  o.disable_all_safety_checks = true;  // make_setup() guarantees four distinct nodes per corner
+  return o;
+}
+
+// Two problems over the same parameter blocks (the mesh's positions) and penalty blocks: the
+// untangling one (regularised mean ratio) and the pure one. Each is built when first needed, and
+// the untangling one is dropped once the pure one exists (the pure phase never re-tangles).
+class GlobalSolver final : public StepSolver {
+ public:
+  GlobalSolver(HexMesh& mesh, const Domain& domain, const Setup& setup, const SmoothingOptions& options,
+               std::function<void(int)> on_iteration)
+      : mesh_(mesh), setup_(setup), options_(options), progress_(std::move(on_iteration)) {
+    if (options.objective == SmoothingObjective::Oddy)
+      pure_cost_ = std::make_unique<ceres::AutoDiffCostFunction<OddyCornerFunctor, kOddyResiduals, 3, 3, 3, 3>>(
+          new OddyCornerFunctor{});
+    else
+      pure_cost_ =
+          std::make_unique<ceres::AutoDiffCostFunction<ConditionCornerFunctor, kConditionResiduals, 3, 3, 3, 3>>(
+              new ConditionCornerFunctor{});
+    untangle_cost_ = std::make_unique<ceres::AutoDiffCostFunction<UntangleCornerFunctor, kUntangleResiduals, 3, 3, 3, 3>>(
+        new UntangleCornerFunctor{&delta_});
+    const double fd_step = 1e-6 * setup.edge_length;
+    for (int v : setup.constrained_nodes)
+      penalties_.push_back(std::make_unique<PenaltyCost>(domain, mesh.constraints[v], &weight_, fd_step));
+  }
+
+  int residual_blocks() const override {
+    return static_cast<int>(setup_.corners.size() + setup_.constrained_nodes.size());
+  }
+
+  SolveOutcome solve(double xi, double delta) override {
+    delta_ = delta;
+    weight_ = std::sqrt(xi) / setup_.edge_length;
+    ceres::Problem* problem = nullptr;
+    if (delta > 0.0) {
+      if (!untangle_) untangle_ = build(untangle_cost_.get());
+      problem = untangle_.get();
+    } else {
+      untangle_.reset();
+      if (!pure_) pure_ = build(pure_cost_.get());
+      problem = pure_.get();
+    }
+    ceres::Solver::Options o;
+    switch (options_.minimizer) {
+      case SmoothingMinimizer::LevenbergMarquardt:
+        o.minimizer_type = ceres::TRUST_REGION;
+        o.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+        break;
+      case SmoothingMinimizer::Dogleg:
+        o.minimizer_type = ceres::TRUST_REGION;
+        o.trust_region_strategy_type = ceres::DOGLEG;
+        break;
+      case SmoothingMinimizer::LineSearchLbfgs:
+        o.minimizer_type = ceres::LINE_SEARCH;
+        o.line_search_direction_type = ceres::LBFGS;
+        break;
+    }
+    if (options_.linear_solver == SmoothingLinearSolver::Cgnr) {
+      o.linear_solver_type = ceres::CGNR;
+      o.preconditioner_type = ceres::JACOBI;
+    } else {
+      o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      o.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+    }
+    o.max_num_iterations = options_.max_iterations_per_step;
+    o.function_tolerance = options_.function_tolerance;
+    o.max_solver_time_in_seconds = options_.max_seconds_per_step;
+    o.num_threads = options_.num_threads;
+    o.logging_type = ceres::SILENT;
+    o.minimizer_progress_to_stdout = false;
+    IterationWatch watch(progress_, delta > 0.0 ? &mesh_ : nullptr, setup_);
+    if (progress_ || delta > 0.0) o.callbacks.push_back(&watch);
+    o.update_state_every_iteration = delta > 0.0;
+    ceres::Solver::Summary summary;
+    ceres::Solve(o, problem, &summary);
+    SolveOutcome out;
+    out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+    out.termination = ceres::TerminationTypeToString(summary.termination_type);
+    return out;
+  }
+
+ private:
+  std::unique_ptr<ceres::Problem> build(ceres::CostFunction* corner_cost) {
+    auto problem = std::make_unique<ceres::Problem>(problem_options());
+    auto block = [&](int v) { return mesh_.positions[v].data(); };
+    for (const auto& c : setup_.corners)
+      problem->AddResidualBlock(corner_cost, nullptr, block(c[0]), block(c[1]), block(c[2]), block(c[3]));
+    for (size_t i = 0; i < setup_.constrained_nodes.size(); ++i)
+      problem->AddResidualBlock(penalties_[i].get(), nullptr, block(setup_.constrained_nodes[i]));
+    std::vector<double*> blocks;
+    problem->GetParameterBlocks(&blocks);
+    for (double* b : blocks) {
+      const long v = (b - mesh_.positions.front().data()) / 3;
+      if (!setup_.is_free[v]) problem->SetParameterBlockConstant(b);
+    }
+    return problem;
+  }
+
+  HexMesh& mesh_;
+  const Setup& setup_;
+  const SmoothingOptions& options_;
+  std::function<void(int)> progress_;
+  double delta_ = 0.0;   // read by the untangling functor
+  double weight_ = 1.0;  // sqrt(xi) / L, read by the penalty blocks
+  std::unique_ptr<ceres::CostFunction> pure_cost_, untangle_cost_;
+  std::vector<std::unique_ptr<ceres::CostFunction>> penalties_;
+  // Declared after the cost functions: destroyed first.
+  std::unique_ptr<ceres::Problem> untangle_, pure_;
+};
+
+}  // namespace
+
+std::unique_ptr<StepSolver> make_global_solver(HexMesh& mesh, const Domain& domain, const Setup& setup,
+                                               const SmoothingOptions& options,
+                                               std::function<void(int iteration)> on_iteration) {
+  return std::make_unique<GlobalSolver>(mesh, domain, setup, options, std::move(on_iteration));
+}
+
+}  // namespace hf::smoothing_detail

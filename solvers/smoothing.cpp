@@ -1,0 +1,163 @@
+// smooth_mesh(): the penalty schedule, the untangling phase and the stopping rule, around whichever
+// method minimises psi at a given xi.
+#include "solvers/smoothing.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "solvers/smoothing_detail.hpp"
+#include "src/constraint_target.hpp"
+
+namespace hf {
+namespace {
+
+using namespace smoothing_detail;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, a, b, c);
+  return buf;
+}
+
+bool any_hex_inverted_at(const HexMesh& mesh, const std::vector<std::vector<int>>& hexes_of, int v) {
+  for (int h : hexes_of[v]) {
+    const Hex& hx = mesh.hexes[h];
+    for (int c = 0; c < 8; ++c) {
+      const auto& nb = kCornerNeighbours[c];
+      if (corner_det(mesh, {hx[c], hx[nb[0]], hx[nb[1]], hx[nb[2]]}) <= 0.0) return true;
+    }
+  }
+  return false;
+}
+
+// Puts each constrained node on its target unless that inverts one of its hexes; returns how many
+// moved. Sequential in node order, so each decision sees the earlier ones (deterministic).
+int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
+  std::vector<std::vector<int>> hexes_of(mesh.node_count());
+  for (int h = 0; h < mesh.hex_count(); ++h)
+    for (int v : mesh.hexes[h]) hexes_of[v].push_back(h);
+  int moved = 0;
+  for (int v : setup.constrained_nodes) {
+    const Vec3 old = mesh.positions[v];
+    const Vec3 y = constraint_target(domain, old, mesh.constraints[v]);
+    if (y == old) continue;
+    mesh.positions[v] = y;
+    if (any_hex_inverted_at(mesh, hexes_of, v))
+      mesh.positions[v] = old;
+    else
+      ++moved;
+  }
+  return moved;
+}
+
+std::string objective_name(const SmoothingOptions& o) {
+  return o.objective == SmoothingObjective::Oddy ? "oddy" : "condition";
+}
+
+}  // namespace
+
+SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                            const ProgressFn& progress) {
+  validate(options);
+  const auto t_start = Clock::now();
+  SmoothingReport report;
+  const Setup setup = make_setup(mesh, domain, options);
+  report.free_nodes = static_cast<int>(setup.free_nodes.size());
+  report.constrained_nodes = static_cast<int>(setup.constrained_nodes.size());
+  report.mean_edge_length_world = setup.edge_length;
+  const Measures initial = measure(mesh, domain, setup, options);
+  report.initial_inverted_hexes = initial.inverted_hexes;
+  if (mesh.hexes.empty()) {
+    report.converged = true;
+    report.reason = "empty mesh";
+    return report;
+  }
+
+  int step_now = 0;
+  double reported = 0.0;  // progress never goes back, though each minimisation restarts its count
+  auto on_iteration = [&](int it) {
+    const double f = (step_now + std::min(1.0, it / double(options.max_iterations_per_step))) / options.penalty_steps;
+    reported = std::max(reported, std::min(f, (step_now + 1.0) / options.penalty_steps));
+    report_progress(progress, "smoothing", reported, {});
+  };
+  std::unique_ptr<StepSolver> solver;
+  switch (options.method) {
+    case SmoothingMethod::Global: solver = make_global_solver(mesh, domain, setup, options,
+                                                                   progress ? on_iteration : std::function<void(int)>{}); break;
+    case SmoothingMethod::Local: solver = make_local_solver(mesh, domain, setup, options); break;
+    case SmoothingMethod::Laplacian: solver = make_laplacian_solver(mesh, domain, setup, options); break;
+  }
+  report.residual_blocks = solver->residual_blocks();
+  const double l3 = setup.edge_length * setup.edge_length * setup.edge_length;
+  const double eps = options.untangle_epsilon_relative;
+
+  Measures last = initial;
+  for (int s = 0; s < options.penalty_steps; ++s) {
+    step_now = s;
+    const auto t_step = Clock::now();
+    SmoothingStepReport r;
+    r.step = s;
+    r.xi = options.penalty_xi0 * std::pow(options.penalty_growth, s);
+    auto add = [&r](const SolveOutcome& o) {
+      r.iterations += o.iterations;
+      r.termination += (r.termination.empty() ? "" : "+") + o.termination;
+    };
+    if (options.method == SmoothingMethod::Laplacian) {
+      r.objective_kind = "laplacian";
+      add(solver->solve(r.xi, 0.0));
+    } else {
+      for (; r.untangle_rounds < options.untangle_max_rounds; ++r.untangle_rounds) {
+        const double smallest = min_corner_det_relative(mesh, setup);
+        if (smallest > 0.0) break;
+        add(solver->solve(r.xi, l3 * std::sqrt(eps * (eps - smallest))));
+      }
+      r.objective_kind = (r.untangle_rounds ? "untangle+" : "") + objective_name(options);
+      if (min_corner_det_relative(mesh, setup) > 0.0)
+        add(solver->solve(r.xi, 0.0));
+      else
+        r.objective_kind = "untangle";
+    }
+    last = measure(mesh, domain, setup, options);
+    r.objective = last.objective;
+    r.max_violation_relative = last.max_violation_relative;
+    r.mean_violation_relative = last.mean_violation_relative;
+    r.min_scaled_jacobian = last.min_scaled_jacobian;
+    r.mean_scaled_jacobian = last.mean_scaled_jacobian;
+    r.inverted_hexes = last.inverted_hexes;
+    r.time_seconds = seconds_since(t_step);
+    report.steps.push_back(r);
+    reported = (s + 1.0) / options.penalty_steps;
+    report_progress(progress, "smoothing", reported,
+                    format("step %.0f xi %.3g max violation %.3g", s, r.xi, r.max_violation_relative));
+    if (last.inverted_hexes == 0 && last.max_violation_relative <= options.tolerance_relative) {
+      report.converged = true;
+      report.reason = format("constraints within %.3g L and no inverted hex after penalty step %.0f",
+                             options.tolerance_relative, s);
+      break;
+    }
+  }
+  if (!report.converged) {
+    report.reason = format("penalty schedule exhausted: max violation %.3g L (tolerance %.3g L)",
+                           last.max_violation_relative, options.tolerance_relative) +
+                    ", " + std::to_string(last.inverted_hexes) + " inverted hexes";
+  }
+  if (report.converged && options.snap_to_targets) {
+    report.snapped_nodes = snap_to_targets(mesh, domain, setup);
+    last = measure(mesh, domain, setup, options);
+  }
+  report.max_violation_relative = last.max_violation_relative;
+  report.mean_violation_relative = last.mean_violation_relative;
+  report.min_scaled_jacobian = last.min_scaled_jacobian;
+  report.mean_scaled_jacobian = last.mean_scaled_jacobian;
+  report.inverted_hexes = last.inverted_hexes;
+  report.time_seconds = seconds_since(t_start);
+  return report;
+}
+
+}  // namespace hf

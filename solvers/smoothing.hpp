@@ -1,0 +1,135 @@
+#pragma once
+// Stage 5, mesh smoothing (the paper's eq. (1)): minimise
+//   psi(X) = phi(X) + xi * sum_k |X_k - Y_k(X_k)|^2 / L^2
+// over the node positions X, where phi sums a corner distortion metric (Oddy by default) over every
+// hex corner, Y_k is the closest point of boundary node k on its own patch / curve / junction
+// (constraint_target()), and L the mean edge length. The penalty constant xi grows step by step
+// (sequential unconstrained minimisation); the targets follow the nodes inside every evaluation.
+//
+// Untangling: a mesh with flat or inverted corners (where Oddy is infinite) is first minimised with
+// the determinant regularised as in Escobar et al. (see solvers/oddy_residual.hpp); once every
+// corner Jacobian is positive the pure metric takes over and any step that would invert a corner
+// is rejected. Stops when every constrained node is within tolerance_relative * L of its target and
+// no hex is inverted, or reports why not.
+//
+// Methods: the global Ceres problem (trust region or line search), a local one (each node in turn
+// with Ceres' TinySolver, nodes of one colour of the node graph in parallel, deterministic), and a
+// Laplacian-plus-projection baseline. Ceres stays inside solvers/*.cpp.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "geometry/domain.hpp"
+#include "src/common/progress.hpp"
+#include "src/hex_mesh.hpp"
+
+namespace hf {
+
+enum class SmoothingMethod {
+  Global,     // one Ceres problem over every free node
+  Local,      // each free node in turn (graph colouring, parallel), Ceres TinySolver
+  Laplacian,  // average of neighbours, constrained nodes projected onto their targets
+};
+enum class SmoothingMinimizer {
+  LevenbergMarquardt,  // Ceres trust region, Levenberg-Marquardt
+  Dogleg,              // Ceres trust region, traditional dogleg (needs sparse_normal_cholesky)
+  LineSearchLbfgs,     // Ceres line search, L-BFGS directions, Wolfe line search
+};
+enum class SmoothingLinearSolver {
+  SparseNormalCholesky,  // Ceres SPARSE_NORMAL_CHOLESKY (Eigen's sparse LDLT in this build)
+  Cgnr,                  // Ceres CGNR, Jacobi preconditioner (matrix-free normal equations)
+};
+enum class SmoothingObjective {
+  Oddy,             // Verdict corner Oddy (default)
+  ConditionNumber,  // Verdict corner condition number, residual kappa - 1
+};
+
+// Text <-> enum, in one place. Unknown text: OptionError naming the option and the valid names.
+SmoothingMethod parse_smoothing_method(std::string_view text);
+SmoothingMinimizer parse_smoothing_minimizer(std::string_view text);
+SmoothingLinearSolver parse_smoothing_linear_solver(std::string_view text);
+SmoothingObjective parse_smoothing_objective(std::string_view text);
+std::string_view to_string(SmoothingMethod v);
+std::string_view to_string(SmoothingMinimizer v);
+std::string_view to_string(SmoothingLinearSolver v);
+std::string_view to_string(SmoothingObjective v);
+
+struct SmoothingOptions {
+  SmoothingMethod method = SmoothingMethod::Global;  // which smoother
+  SmoothingObjective objective = SmoothingObjective::Oddy;  // phi, summed over hex corners
+  SmoothingMinimizer minimizer = SmoothingMinimizer::LevenbergMarquardt;  // global method only
+  SmoothingLinearSolver linear_solver = SmoothingLinearSolver::Cgnr;  // trust-region minimizers only
+  int num_threads = 1;  // evaluation threads (global) or node workers (local, Laplacian); >= 1
+  // Nodes at most this many hex edges away from a boundary or constrained node are optimised; the
+  // rest keep their positions (deep primitive cells are already cubes). Negative: every node.
+  // Nodes of inverted hexes and their neighbours are always optimised.
+  int free_layers = 2;
+  double penalty_xi0 = 1.0;     // xi of the first penalty step (dimensionless: distances are / L)
+  double penalty_growth = 10.0;  // xi is multiplied by this after each step; > 1
+  int penalty_steps = 8;        // at most this many penalty steps; >= 1
+  // Converged when every constrained node is within tolerance_relative * L of its target.
+  double tolerance_relative = 1e-3;
+  int max_iterations_per_step = 100;  // Ceres iterations per minimisation (local: sweeps per step)
+  double function_tolerance = 1e-8;   // Ceres: stop when |d psi| / psi falls below this
+  double max_seconds_per_step = 600.0;  // Ceres wall-time limit of one minimisation
+  // Untangling: delta = L^3 sqrt(eps (eps - s)) when the smallest corner determinant s (in L^3) is
+  // below eps (Escobar's rule); eps = untangle_epsilon_relative.
+  double untangle_epsilon_relative = 1e-3;
+  int untangle_max_rounds = 4;  // regularised minimisations per penalty step before giving up
+  // After convergence, put every constrained node exactly on its target unless that inverts a hex.
+  bool snap_to_targets = true;
+  int local_newton_iterations = 10;   // local method: TinySolver iterations per node visit
+  double laplacian_relaxation = 0.5;  // Laplacian: fraction of the move to the neighbour average
+};
+
+// Throws OptionError for a value out of range or an unsupported combination.
+void validate(const SmoothingOptions& options);
+
+// Presets for solver-comparison studies. smoothing_preset("default") == SmoothingOptions{}.
+// Unknown name: OptionError listing smoothing_preset_names().
+SmoothingOptions smoothing_preset(std::string_view name);
+std::vector<std::string> smoothing_preset_names();
+
+// One penalty step. Distances relative to L (SmoothingReport::mean_edge_length_world).
+struct SmoothingStepReport {
+  int step = 0;
+  double xi = 0.0;
+  std::string objective_kind;  // "untangle+oddy", "oddy", "condition", "laplacian", ...
+  double objective = 0.0;      // phi at the end of the step (pure metric; inf if a corner is inverted)
+  double max_violation_relative = 0.0;   // max |X_k - Y_k| / L over constrained nodes
+  double mean_violation_relative = 0.0;  // mean of the same
+  double min_scaled_jacobian = 0.0;   // Verdict hex scaled Jacobian (8 corners + centre), min over hexes
+  double mean_scaled_jacobian = 0.0;  // mean over hexes
+  int inverted_hexes = 0;             // hexes with a corner determinant <= 0
+  int iterations = 0;                 // minimiser iterations (local: sweeps; Laplacian: iterations)
+  int untangle_rounds = 0;            // regularised minimisations in this step
+  double time_seconds = 0.0;
+  std::string termination;  // Ceres termination type(s) as text, e.g. "CONVERGENCE"
+};
+
+struct SmoothingReport {
+  std::vector<SmoothingStepReport> steps;
+  bool converged = false;
+  std::string reason;  // why it stopped, in words
+  int free_nodes = 0;         // nodes optimised
+  int constrained_nodes = 0;  // nodes with a junction / curve / surface constraint
+  int residual_blocks = 0;    // corner residual blocks (+ one penalty block per constrained node)
+  double mean_edge_length_world = 0.0;  // L
+  int snapped_nodes = 0;  // nodes put exactly on their targets at the end
+  // The mesh at the end (after snapping).
+  double max_violation_relative = 0.0;
+  double mean_violation_relative = 0.0;
+  double min_scaled_jacobian = 0.0;
+  double mean_scaled_jacobian = 0.0;
+  int inverted_hexes = 0;
+  int initial_inverted_hexes = 0;
+  double time_seconds = 0.0;
+};
+
+// Smooths mesh in place: positions change, topology and constraints do not. mesh.constraints may be
+// empty (all interior). Throws OptionError (bad options), InputError (a constraint id the domain
+// does not have, a node id out of range).
+SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                            const ProgressFn& progress = {});
+
+}  // namespace hf

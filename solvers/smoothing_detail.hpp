@@ -1,0 +1,75 @@
+#pragma once
+// Internals shared by the smoothing methods (solvers/*.cpp and their tests only). Ceres-free.
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solvers/smoothing.hpp"
+
+namespace hf::smoothing_detail {
+
+// Node ids of one corner frame: the corner, then its three neighbours (kCornerNeighbours order).
+using CornerNodes = std::array<int, 4>;
+
+// What every method needs to know about the problem, computed once.
+struct Setup {
+  std::vector<std::uint8_t> is_free;   // per node: optimised (1) or kept (0)
+  std::vector<int> free_nodes;         // ascending ids
+  std::vector<CornerNodes> corners;    // corners with at least one free node (hex order, corner order)
+  std::vector<int> constrained_nodes;  // ascending ids of nodes with a non-interior constraint
+  std::vector<int> edge_offsets, edge_neighbours;  // CSR: unique hex-edge neighbours of each node
+  double edge_length = 1.0;  // L: mean length of the non-degenerate hex edges at the start
+  int residuals_per_corner = 5;
+};
+
+// Throws InputError on an unknown constraint id.
+Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options);
+
+// Corner determinant det(A) in world units cubed.
+double corner_det(const HexMesh& mesh, const CornerNodes& c);
+// Smallest corner determinant over setup.corners, in units of L^3 (+inf if there are none).
+double min_corner_det_relative(const HexMesh& mesh, const Setup& setup);
+
+struct Measures {
+  double objective = 0.0;  // pure metric summed over setup.corners (inf if one is undefined)
+  double max_violation_relative = 0.0;
+  double mean_violation_relative = 0.0;
+  double min_scaled_jacobian = 0.0;   // src/quality.hpp; a degenerate hex (Verdict sentinel) counts as 0
+  double mean_scaled_jacobian = 0.0;
+  int inverted_hexes = 0;  // a corner determinant <= 0
+};
+Measures measure(const HexMesh& mesh, const Domain& domain, const Setup& setup, const SmoothingOptions& options);
+
+// The penalty block of a constrained node: r = w (x - Y(x)) and, if jacobian != nullptr, its
+// Jacobian w (I - dY/dx) (row-major 3x3), dY/dx by central differences of the projection with step
+// fd_step (Y is treated as the closest point, so only its derivative is approximated).
+void penalty_residual(const Domain& domain, const NodeConstraint& c, const double* x, double w, double fd_step,
+                      double* residual, double* jacobian);
+
+// One minimisation of psi at fixed xi and delta (delta > 0: regularised untangling objective).
+struct SolveOutcome {
+  int iterations = 0;
+  std::string termination;
+};
+
+class StepSolver {
+ public:
+  virtual ~StepSolver() = default;
+  virtual SolveOutcome solve(double xi, double delta) = 0;
+  virtual int residual_blocks() const = 0;
+};
+
+std::unique_ptr<StepSolver> make_global_solver(HexMesh& mesh, const Domain& domain, const Setup& setup,
+                                               const SmoothingOptions& options,
+                                               std::function<void(int iteration)> on_iteration = {});
+std::unique_ptr<StepSolver> make_local_solver(HexMesh& mesh, const Domain& domain, const Setup& setup,
+                                              const SmoothingOptions& options);
+std::unique_ptr<StepSolver> make_laplacian_solver(HexMesh& mesh, const Domain& domain, const Setup& setup,
+                                                  const SmoothingOptions& options);
+
+// Runs body(i) for i in [begin, end) on up to `threads` threads in fixed contiguous chunks.
+void parallel_for(int begin, int end, int threads, const std::function<void(int)>& body);
+
+}  // namespace hf::smoothing_detail

@@ -1,0 +1,248 @@
+// Problem set-up shared by the smoothing methods: which nodes move, which corners enter the
+// objective, the length scale, the measures reported after each step, and the penalty block.
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "solvers/oddy_residual.hpp"
+#include "solvers/smoothing_detail.hpp"
+#include "src/common/errors.hpp"
+#include "src/constraint_target.hpp"
+#include "src/mesh_topology.hpp"
+#include "src/quality.hpp"
+
+namespace hf::smoothing_detail {
+namespace {
+
+void check_input(const HexMesh& mesh, const Domain& domain) {
+  const int n = mesh.node_count();
+  if (!mesh.constraints.empty() && static_cast<int>(mesh.constraints.size()) != n)
+    throw InputError("", "mesh has " + std::to_string(mesh.constraints.size()) + " node constraints for " +
+                             std::to_string(n) + " nodes", "smoothing input");
+  for (int h = 0; h < mesh.hex_count(); ++h) {
+    Hex sorted = mesh.hexes[h];
+    for (int v : sorted)
+      if (v < 0 || v >= n)
+        throw InputError("", "hex references node " + std::to_string(v) + " of " + std::to_string(n),
+                         "hex " + std::to_string(h));
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+      throw InputError("", "hex uses a node twice (collapsed hexes cannot be smoothed)", "hex " + std::to_string(h));
+  }
+  for (int v = 0; v < static_cast<int>(mesh.constraints.size()); ++v) {
+    const NodeConstraint& c = mesh.constraints[v];
+    int count = 0;
+    const char* what = "";
+    switch (c.role) {
+      case NodeRole::Junction: count = domain.junction_count(), what = "junction"; break;
+      case NodeRole::Curve: count = domain.curve_count(), what = "curve"; break;
+      case NodeRole::Surface:
+        if (c.id == -1) continue;  // any patch
+        count = domain.patch_count(), what = "patch";
+        break;
+      case NodeRole::Interior: continue;
+    }
+    if (c.id < 0 || c.id >= count)
+      throw InputError("", std::string("node constraint names ") + what + " " + std::to_string(c.id) +
+                               " but the domain has " + std::to_string(count),
+                       "node " + std::to_string(v));
+  }
+}
+
+}  // namespace
+
+double corner_det(const HexMesh& mesh, const CornerNodes& c) {
+  const Vec3& o = mesh.positions[c[0]];
+  return (mesh.positions[c[1]] - o).dot((mesh.positions[c[2]] - o).cross(mesh.positions[c[3]] - o));
+}
+
+Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options) {
+  check_input(mesh, domain);
+  Setup s;
+  const int n = mesh.node_count();
+  s.residuals_per_corner = options.objective == SmoothingObjective::Oddy ? kOddyResiduals : kConditionResiduals;
+
+  // Unique edge neighbours (CSR).
+  std::vector<std::pair<int, int>> pairs;
+  pairs.reserve(mesh.hexes.size() * 24);
+  for (const Hex& h : mesh.hexes)
+    for (const auto& e : kHexEdges) {
+      pairs.emplace_back(h[e[0]], h[e[1]]);
+      pairs.emplace_back(h[e[1]], h[e[0]]);
+    }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  s.edge_offsets.assign(n + 1, 0);
+  for (const auto& p : pairs) ++s.edge_offsets[p.first + 1];
+  for (int v = 0; v < n; ++v) s.edge_offsets[v + 1] += s.edge_offsets[v];
+  s.edge_neighbours.resize(pairs.size());
+  for (size_t i = 0; i < pairs.size(); ++i) s.edge_neighbours[i] = pairs[i].second;
+
+  // L from the edges that have a length (a flat pillow has zero-length ones).
+  Box3 box;
+  for (const Vec3& p : mesh.positions) box.extend(p);
+  const double tiny = 1e-12 * std::max(box.diagonal(), 1e-300);
+  double sum = 0.0;
+  long count = 0;
+  for (const auto& p : pairs)
+    if (p.first < p.second) {
+      const double len = (mesh.positions[p.first] - mesh.positions[p.second]).norm();
+      if (len > tiny) sum += len, ++count;
+    }
+  if (count == 0 && !mesh.hexes.empty())
+    throw InputError("", "every hex edge has zero length", "smoothing input");
+  s.edge_length = count ? sum / static_cast<double>(count) : 1.0;
+
+  for (int v = 0; v < static_cast<int>(mesh.constraints.size()); ++v)
+    if (mesh.constraints[v].role != NodeRole::Interior) s.constrained_nodes.push_back(v);
+
+  // Free nodes: breadth-first distance (in hex edges) from the boundary and constrained nodes.
+  s.is_free.assign(n, 0);
+  if (options.free_layers < 0) {
+    for (const Hex& h : mesh.hexes)
+      for (int v : h) s.is_free[v] = 1;
+  } else {
+    std::vector<int> depth(n, -1), frontier;
+    for (const auto& q : boundary_quads(mesh))
+      for (int v : q.nodes)
+        if (depth[v] < 0) depth[v] = 0, frontier.push_back(v);
+    for (int v : s.constrained_nodes)
+      if (depth[v] < 0) depth[v] = 0, frontier.push_back(v);
+    for (int d = 0; d < options.free_layers && !frontier.empty(); ++d) {
+      std::vector<int> next;
+      for (int v : frontier)
+        for (int k = s.edge_offsets[v]; k < s.edge_offsets[v + 1]; ++k) {
+          const int w = s.edge_neighbours[k];
+          if (depth[w] < 0) depth[w] = d + 1, next.push_back(w);
+        }
+      frontier.swap(next);
+    }
+    for (int v = 0; v < n; ++v) s.is_free[v] = depth[v] >= 0;
+    // An inverted hex deep inside must be able to move: free its nodes and their neighbours.
+    for (const Hex& h : mesh.hexes) {
+      bool bad = false;
+      for (int c = 0; c < 8 && !bad; ++c) {
+        const auto& nb = kCornerNeighbours[c];
+        bad = corner_det(mesh, {h[c], h[nb[0]], h[nb[1]], h[nb[2]]}) <= 0.0;
+      }
+      if (!bad) continue;
+      for (int v : h) {
+        s.is_free[v] = 1;
+        for (int k = s.edge_offsets[v]; k < s.edge_offsets[v + 1]; ++k) s.is_free[s.edge_neighbours[k]] = 1;
+      }
+    }
+  }
+  for (int v : s.constrained_nodes) s.is_free[v] = 1;
+  for (int v = 0; v < n; ++v)
+    if (s.is_free[v]) s.free_nodes.push_back(v);
+
+  for (const Hex& h : mesh.hexes)
+    for (int c = 0; c < 8; ++c) {
+      const auto& nb = kCornerNeighbours[c];
+      const CornerNodes cn{h[c], h[nb[0]], h[nb[1]], h[nb[2]]};
+      if (s.is_free[cn[0]] || s.is_free[cn[1]] || s.is_free[cn[2]] || s.is_free[cn[3]]) s.corners.push_back(cn);
+    }
+  return s;
+}
+
+double min_corner_det_relative(const HexMesh& mesh, const Setup& setup) {
+  double m = std::numeric_limits<double>::infinity();
+  for (const auto& c : setup.corners) m = std::min(m, corner_det(mesh, c));
+  const double l3 = setup.edge_length * setup.edge_length * setup.edge_length;
+  return m / l3;
+}
+
+Measures measure(const HexMesh& mesh, const Domain& domain, const Setup& setup, const SmoothingOptions& options) {
+  Measures m;
+  double r[kOddyResiduals];
+  for (const auto& c : setup.corners) {
+    const double* p[4] = {mesh.positions[c[0]].data(), mesh.positions[c[1]].data(), mesh.positions[c[2]].data(),
+                          mesh.positions[c[3]].data()};
+    const bool ok = options.objective == SmoothingObjective::Oddy
+                        ? oddy_corner_residual(p[0], p[1], p[2], p[3], r)
+                        : condition_corner_residual(p[0], p[1], p[2], p[3], r);
+    if (!ok) {
+      m.objective = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    for (int i = 0; i < setup.residuals_per_corner; ++i) m.objective += r[i] * r[i];
+  }
+  double sum = 0.0;
+  for (int v : setup.constrained_nodes) {
+    const Vec3& x = mesh.positions[v];
+    const double d = (x - constraint_target(domain, x, mesh.constraints[v])).norm() / setup.edge_length;
+    m.max_violation_relative = std::max(m.max_violation_relative, d);
+    sum += d;
+  }
+  if (!setup.constrained_nodes.empty()) m.mean_violation_relative = sum / setup.constrained_nodes.size();
+
+  double sj_sum = 0.0;
+  m.min_scaled_jacobian = mesh.hexes.empty() ? 0.0 : std::numeric_limits<double>::infinity();
+  for (int h = 0; h < mesh.hex_count(); ++h) {
+    double sj = hex_scaled_jacobian(hex_corners(mesh, h));
+    if (is_verdict_sentinel(QualityMetric::ScaledJacobian, sj)) sj = 0.0;
+    m.min_scaled_jacobian = std::min(m.min_scaled_jacobian, sj);
+    sj_sum += sj;
+    const Hex& hx = mesh.hexes[h];
+    for (int c = 0; c < 8; ++c) {
+      const auto& nb = kCornerNeighbours[c];
+      if (corner_det(mesh, {hx[c], hx[nb[0]], hx[nb[1]], hx[nb[2]]}) <= 0.0) {
+        ++m.inverted_hexes;
+        break;
+      }
+    }
+  }
+  if (!mesh.hexes.empty()) m.mean_scaled_jacobian = sj_sum / mesh.hex_count();
+  return m;
+}
+
+void penalty_residual(const Domain& domain, const NodeConstraint& c, const double* x, double w, double fd_step,
+                      double* residual, double* jacobian) {
+  const Vec3 p(x[0], x[1], x[2]);
+  const Vec3 y = constraint_target(domain, p, c);
+  for (int i = 0; i < 3; ++i) residual[i] = w * (p[i] - y[i]);
+  if (!jacobian) return;
+  Eigen::Matrix3d dy = Eigen::Matrix3d::Zero();
+  if (c.role != NodeRole::Junction) {
+    for (int k = 0; k < 3; ++k) {
+      Vec3 a = p, b = p;
+      a[k] += fd_step;
+      b[k] -= fd_step;
+      dy.col(k) = (constraint_target(domain, a, c) - constraint_target(domain, b, c)) / (2.0 * fd_step);
+    }
+  }
+  const Eigen::Matrix3d j = w * (Eigen::Matrix3d::Identity() - dy);
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) jacobian[3 * r + k] = j(r, k);
+}
+
+void parallel_for(int begin, int end, int threads, const std::function<void(int)>& body) {
+  const int n = end - begin;
+  const int t = std::max(1, std::min(threads, n / 64));
+  if (t <= 1) {
+    for (int i = begin; i < end; ++i) body(i);
+    return;
+  }
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(t);
+  pool.reserve(t);
+  for (int k = 0; k < t; ++k) {
+    const int lo = begin + static_cast<int>(static_cast<long>(n) * k / t);
+    const int hi = begin + static_cast<int>(static_cast<long>(n) * (k + 1) / t);
+    pool.emplace_back([lo, hi, &body, &error = errors[k]] {
+      try {
+        for (int i = lo; i < hi; ++i) body(i);
+      } catch (...) {
+        error = std::current_exception();
+      }
+    });
+  }
+  for (auto& th : pool) th.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+}  // namespace hf::smoothing_detail

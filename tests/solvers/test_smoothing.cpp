@@ -1,0 +1,276 @@
+// smooth_mesh() on tiny procedural cases with exact answers: a displaced node returns, an inverted
+// element is untangled, a pillowed box starting flat ends valid on its faces, edges and corners;
+// every preset does the same; options and inputs are checked.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "solvers/smoothing.hpp"
+#include "solvers/smoothing_detail.hpp"
+#include "src/common/errors.hpp"
+#include "src/constraint_target.hpp"
+#include "support/smoothing_domain.hpp"
+
+using namespace hf;
+
+namespace {
+
+int node_at(const HexMesh& m, const Vec3& p) {
+  for (int v = 0; v < m.node_count(); ++v)
+    if ((m.positions[v] - p).norm() < 1e-12) return v;
+  return -1;
+}
+
+// Independent validity check: every corner determinant of every hex positive.
+int inverted_hexes(const HexMesh& m) {
+  int bad = 0;
+  for (const Hex& h : m.hexes)
+    for (int c = 0; c < 8; ++c) {
+      const auto& nb = kCornerNeighbours[c];
+      const Vec3& o = m.positions[h[c]];
+      Eigen::Matrix3d a;
+      a << m.positions[h[nb[0]]] - o, m.positions[h[nb[1]]] - o, m.positions[h[nb[2]]] - o;
+      if (a.determinant() <= 0.0) {
+        ++bad;
+        break;
+      }
+    }
+  return bad;
+}
+
+double max_violation(const HexMesh& m, const Domain& d) {
+  double worst = 0.0;
+  for (int v = 0; v < m.node_count(); ++v)
+    worst = std::max(worst, (m.positions[v] - constraint_target(d, m.positions[v], m.constraints[v])).norm());
+  return worst;
+}
+
+}  // namespace
+
+TEST(Smoothing, DisplacedInteriorNodeReturnsToItsGridPosition) {
+  HexMesh m = test::smoothing_block(3, 3, 3);
+  const HexMesh reference = m;
+  const test::SmoothingBoxDomain box({0, 0, 0}, {3, 3, 3});
+  const int v = node_at(m, {1, 1, 1});
+  ASSERT_GE(v, 0);
+  m.positions[v] += Vec3(0.3, -0.2, 0.25);
+  const SmoothingReport r = smooth_mesh(m, box, SmoothingOptions{});
+  EXPECT_TRUE(r.converged) << r.reason;
+  for (int w = 0; w < m.node_count(); ++w)
+    EXPECT_LT((m.positions[w] - reference.positions[w]).norm(), 1e-4) << "node " << w;
+  EXPECT_EQ(r.inverted_hexes, 0);
+  EXPECT_GT(r.min_scaled_jacobian, 0.9999);
+  ASSERT_FALSE(r.steps.empty());
+  EXPECT_DOUBLE_EQ(r.steps[0].xi, 1.0);
+  EXPECT_EQ(r.steps[0].objective_kind, "oddy");
+}
+
+TEST(Smoothing, InvertedElementIsUntangled) {
+  HexMesh m = test::smoothing_block(3, 3, 3);
+  const test::SmoothingBoxDomain box({0, 0, 0}, {3, 3, 3});
+  const int v = node_at(m, {1, 1, 1});
+  ASSERT_GE(v, 0);
+  m.positions[v] = Vec3(2.3, 2.2, 2.4);  // beyond the opposite corner of its cell
+  ASSERT_GT(inverted_hexes(m), 0);
+  const SmoothingReport r = smooth_mesh(m, box, SmoothingOptions{});
+  EXPECT_GT(r.initial_inverted_hexes, 0);
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_EQ(inverted_hexes(m), 0);
+  EXPECT_EQ(r.inverted_hexes, 0);
+  EXPECT_EQ(r.steps[0].objective_kind, "untangle+oddy");
+  EXPECT_GE(r.steps[0].untangle_rounds, 1);
+  EXPECT_LT((m.positions[v] - Vec3(1, 1, 1)).norm(), 1e-3);
+}
+
+TEST(Smoothing, FlatPillowedBoxEndsValidOnFacesEdgesAndCorners) {
+  HexMesh m = test::pillowed_block(2);
+  ASSERT_EQ(m.hex_count(), 32);
+  const auto box = test::pillowed_block_domain(2);
+  ASSERT_EQ(inverted_hexes(m), 24);  // every pillow hex is flat
+  const SmoothingOptions o;
+  const SmoothingReport r = smooth_mesh(m, box, o);
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_EQ(r.initial_inverted_hexes, 24);
+  EXPECT_EQ(inverted_hexes(m), 0);
+  EXPECT_GT(r.min_scaled_jacobian, 0.3);
+  EXPECT_EQ(r.constrained_nodes, 26);
+  EXPECT_LE(max_violation(m, box) / r.mean_edge_length_world, o.tolerance_relative);
+  // Snapped: junction nodes exactly at the box corners, curve and face nodes on the box.
+  EXPECT_GT(r.snapped_nodes, 0);
+  EXPECT_LE(r.snapped_nodes, 26);
+  for (int v = 0; v < m.node_count(); ++v) {
+    const NodeConstraint c = m.constraints[v];
+    if (c.role == NodeRole::Junction) EXPECT_EQ(m.positions[v], box.junction_position(c.id)) << "node " << v;
+    if (c.role != NodeRole::Interior) EXPECT_NEAR(box.signed_distance(m.positions[v]), 0.0, 1e-12) << "node " << v;
+    if (c.role == NodeRole::Interior) EXPECT_LT(box.signed_distance(m.positions[v]), -0.05) << "node " << v;
+  }
+  EXPECT_LT(max_violation(m, box), 1e-12);
+}
+
+TEST(Smoothing, EveryPresetEndsValidOnTheFlatPillowedBox) {
+  for (const std::string& name : smoothing_preset_names()) {
+    HexMesh m = test::pillowed_block(2);
+    const auto box = test::pillowed_block_domain(2);
+    const SmoothingOptions o = smoothing_preset(name);
+    const SmoothingReport r = smooth_mesh(m, box, o);
+    EXPECT_TRUE(r.converged) << name << ": " << r.reason;
+    EXPECT_EQ(inverted_hexes(m), 0) << name;
+    EXPECT_GT(r.min_scaled_jacobian, 0.2) << name;
+    EXPECT_LE(max_violation(m, box) / r.mean_edge_length_world, o.tolerance_relative) << name;
+  }
+}
+
+TEST(Smoothing, OnlyNodesNearTheBoundaryMove) {
+  HexMesh m = test::smoothing_block(6, 6, 6);
+  const test::SmoothingBoxDomain box({0, 0, 0}, {6, 6, 6});
+  test::jitter_nodes(m, 0.1);
+  const HexMesh start = m;
+  SmoothingOptions o;
+  o.free_layers = 1;
+  const SmoothingReport r = smooth_mesh(m, box, o);
+  EXPECT_TRUE(r.converged) << r.reason;
+  // 7^3 nodes: 218 on the boundary, 98 one layer in; the 27 deepest keep their positions exactly.
+  EXPECT_EQ(r.free_nodes, 218 + 98);
+  EXPECT_EQ(r.constrained_nodes, 218);
+  int kept = 0;
+  for (int v = 0; v < m.node_count(); ++v) {
+    const Vec3 p = start.positions[v];
+    const bool deep = p.minCoeff() > 1.5 && p.maxCoeff() < 4.5;
+    if (deep) {
+      EXPECT_EQ(m.positions[v], p) << "node " << v;
+      ++kept;
+    }
+  }
+  EXPECT_EQ(kept, 27);
+}
+
+TEST(Smoothing, LocalMethodDoesNotDependOnThreadCount) {
+  SmoothingOptions o = smoothing_preset("local");
+  HexMesh a = test::pillowed_block(3), b = a;
+  test::jitter_nodes(a, 0.05);
+  test::jitter_nodes(b, 0.05);
+  const auto box = test::pillowed_block_domain(3);
+  o.num_threads = 1;
+  smooth_mesh(a, box, o);
+  o.num_threads = 3;
+  smooth_mesh(b, box, o);
+  ASSERT_EQ(a.node_count(), b.node_count());
+  for (int v = 0; v < a.node_count(); ++v) EXPECT_EQ(a.positions[v], b.positions[v]) << "node " << v;
+}
+
+TEST(Smoothing, GlobalMethodIsRepeatable) {
+  HexMesh a = test::pillowed_block(2), b = a;
+  const auto box = test::pillowed_block_domain(2);
+  const SmoothingReport ra = smooth_mesh(a, box, SmoothingOptions{});
+  const SmoothingReport rb = smooth_mesh(b, box, SmoothingOptions{});
+  for (int v = 0; v < a.node_count(); ++v) EXPECT_EQ(a.positions[v], b.positions[v]) << "node " << v;
+  ASSERT_EQ(ra.steps.size(), rb.steps.size());
+  for (size_t s = 0; s < ra.steps.size(); ++s) EXPECT_EQ(ra.steps[s].iterations, rb.steps[s].iterations);
+}
+
+TEST(Smoothing, StepReportsFollowThePenaltySchedule) {
+  HexMesh m = test::pillowed_block(2);
+  const auto box = test::pillowed_block_domain(2);
+  SmoothingOptions o;
+  o.penalty_xi0 = 0.5;
+  o.penalty_growth = 4.0;
+  o.tolerance_relative = 1e-12;  // unreachable before the last step on a penalty method
+  o.penalty_steps = 3;
+  o.snap_to_targets = false;
+  const SmoothingReport r = smooth_mesh(m, box, o);
+  ASSERT_EQ(r.steps.size(), 3u);
+  for (int s = 0; s < 3; ++s) {
+    EXPECT_EQ(r.steps[s].step, s);
+    EXPECT_DOUBLE_EQ(r.steps[s].xi, 0.5 * std::pow(4.0, s));
+    EXPECT_FALSE(r.steps[s].termination.empty());
+    EXPECT_GT(r.steps[s].iterations, 0);
+  }
+  EXPECT_EQ(r.steps[0].objective_kind, "untangle+oddy");
+  EXPECT_EQ(r.steps[0].inverted_hexes, 0);
+  // Violation shrinks as xi grows.
+  EXPECT_LT(r.steps[2].max_violation_relative, r.steps[0].max_violation_relative);
+  EXPECT_FALSE(r.converged);
+  EXPECT_NE(r.reason.find("exhausted"), std::string::npos) << r.reason;
+}
+
+TEST(Smoothing, ProgressReachesOne) {
+  HexMesh m = test::pillowed_block(2);
+  const auto box = test::pillowed_block_domain(2);
+  double last = -1.0;
+  bool monotone = true;
+  smooth_mesh(m, box, SmoothingOptions{}, [&](std::string_view stage, double f, std::string_view) {
+    EXPECT_EQ(stage, "smoothing");
+    monotone = monotone && f >= last - 1e-12;
+    last = f;
+  });
+  EXPECT_TRUE(monotone);
+  EXPECT_GT(last, 0.0);
+}
+
+TEST(SmoothingOptions, PresetsAndNames) {
+  const auto names = smoothing_preset_names();
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.front(), "default");
+  for (const auto& n : names) EXPECT_NO_THROW(validate(smoothing_preset(n))) << n;
+  EXPECT_EQ(smoothing_preset("lm_cholesky").linear_solver, SmoothingLinearSolver::SparseNormalCholesky);
+  EXPECT_EQ(smoothing_preset("local").method, SmoothingMethod::Local);
+  try {
+    smoothing_preset("fastest");
+    FAIL() << "no throw";
+  } catch (const OptionError& e) {
+    const std::string what = e.what();
+    for (const auto& n : names) EXPECT_NE(what.find(n), std::string::npos) << what;
+    EXPECT_NE(what.find("fastest"), std::string::npos);
+  }
+}
+
+TEST(SmoothingOptions, EnumTextRoundTripsAndUnknownNamesListValidOnes) {
+  for (auto v : {SmoothingMethod::Global, SmoothingMethod::Local, SmoothingMethod::Laplacian})
+    EXPECT_EQ(parse_smoothing_method(to_string(v)), v);
+  for (auto v : {SmoothingMinimizer::LevenbergMarquardt, SmoothingMinimizer::Dogleg, SmoothingMinimizer::LineSearchLbfgs})
+    EXPECT_EQ(parse_smoothing_minimizer(to_string(v)), v);
+  for (auto v : {SmoothingLinearSolver::SparseNormalCholesky, SmoothingLinearSolver::Cgnr})
+    EXPECT_EQ(parse_smoothing_linear_solver(to_string(v)), v);
+  for (auto v : {SmoothingObjective::Oddy, SmoothingObjective::ConditionNumber})
+    EXPECT_EQ(parse_smoothing_objective(to_string(v)), v);
+  try {
+    parse_smoothing_linear_solver("dense_qr");
+    FAIL() << "no throw";
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.option(), "smoothing.linear_solver");
+    EXPECT_NE(std::string(e.what()).find("sparse_normal_cholesky, cgnr"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SmoothingOptions, InvalidValuesAreRejected) {
+  auto bad = [](auto change) {
+    SmoothingOptions o;
+    change(o);
+    EXPECT_THROW(validate(o), OptionError);
+  };
+  bad([](SmoothingOptions& o) { o.num_threads = 0; });
+  bad([](SmoothingOptions& o) { o.penalty_xi0 = 0.0; });
+  bad([](SmoothingOptions& o) { o.penalty_growth = 1.0; });
+  bad([](SmoothingOptions& o) { o.penalty_steps = 0; });
+  bad([](SmoothingOptions& o) { o.tolerance_relative = -1.0; });
+  bad([](SmoothingOptions& o) { o.laplacian_relaxation = 1.5; });
+  bad([](SmoothingOptions& o) {
+    o.minimizer = SmoothingMinimizer::Dogleg;
+    o.linear_solver = SmoothingLinearSolver::Cgnr;
+  });
+  HexMesh m = test::pillowed_block(2);
+  const auto box = test::pillowed_block_domain(2);
+  SmoothingOptions o;
+  o.penalty_steps = -2;
+  EXPECT_THROW(smooth_mesh(m, box, o), OptionError);
+}
+
+TEST(SmoothingInput, UnknownConstraintIdIsAnInputError) {
+  HexMesh m = test::pillowed_block(2);
+  const auto box = test::pillowed_block_domain(2);
+  m.constraints.back() = {NodeRole::Curve, 12};  // the box has curves 0..11
+  EXPECT_THROW(smooth_mesh(m, box, SmoothingOptions{}), InputError);
+  HexMesh c = test::pillowed_block(2);
+  c.hexes[0][1] = c.hexes[0][0];  // collapsed hex
+  EXPECT_THROW(smooth_mesh(c, box, SmoothingOptions{}), InputError);
+}
