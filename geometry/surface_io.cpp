@@ -269,11 +269,21 @@ std::size_t weld_vertices(SurfaceMesh& surface, double tolerance_world) {
   kept.reserve(n);
   if (tolerance_world == 0.0) {
     detail::ExactWelder welder(n);
+    std::vector<int> kept_of_welded;  // welder id -> index in `kept`
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3& p = surface.vertices[i];
-      remap[i] = welder.add(p.x(), p.y(), p.z());
+      if (!p.allFinite()) {
+        remap[i] = static_cast<int>(kept.size());
+        kept.push_back(p);
+        continue;
+      }
+      const int w = welder.add(p.x(), p.y(), p.z());
+      if (w == static_cast<int>(kept_of_welded.size())) {
+        kept_of_welded.push_back(static_cast<int>(kept.size()));
+        kept.push_back(p);
+      }
+      remap[i] = kept_of_welded[static_cast<std::size_t>(w)];
     }
-    kept = welder.take_vertices();
   } else {
     // Cells of edge `tolerance`: a vertex within tolerance lies in one of the 27 cells around it.
     const double inv = 1.0 / tolerance_world;
