@@ -2,8 +2,12 @@
 
 #include <cmath>
 #include <map>
+#include <memory>
 #include <set>
 
+#include "geometry/features.hpp"
+#include "geometry/shapes.hpp"
+#include "geometry/surface_domain.hpp"
 #include "src/characteristic_paths.hpp"
 #include "src/common/errors.hpp"
 #include "src/mesh_topology.hpp"
@@ -303,4 +307,105 @@ TEST(CharacteristicPaths, RotatedLBlockKeepsCurveOrderAtConcaveJunctions) {
   expect_consistent(c);
   expect_close_to_curves(c);
   EXPECT_EQ(c.nodes.report.regions, 8);
+}
+
+// ---- the real stage-1 chain: hf::shapes + find_features + make_surface_domain --------------------
+namespace {
+
+struct RealCase {
+  SurfaceMesh surface;
+  FeatureGraph features;
+  std::unique_ptr<Domain> domain;
+  PrimitiveMesh primitive;
+  CharacteristicNodes nodes;
+};
+
+RealCase run_real(SurfaceMesh s, const ExpectedTopology& topo, const GridOptions& grid) {
+  RealCase c;
+  c.surface = std::move(s);
+  c.features = find_features(c.surface);
+  const double h = resolve_cell_size(grid, bounding_box(c.surface));
+  DomainOptions d;
+  d.voxel_size_world = h / 4;
+  d.band_width_world = 3 * h;
+  c.domain = make_surface_domain(c.surface, c.features, d);
+  c.primitive = build_primitive_mesh(*c.domain, topo, grid);
+  c.nodes = select_characteristic_nodes(c.primitive.mesh, *c.domain, c.surface, c.features);
+  return c;
+}
+
+// The same checks as for the analytic shapes.
+void expect_real_consistent(const RealCase& r) {
+  Case c;
+  c.shape.surface = r.surface;
+  c.shape.features = r.features;
+  c.primitive = r.primitive;
+  c.nodes = r.nodes;
+  expect_consistent(c);
+  expect_close_to_curves(c);
+  const TopologyReport t = check_topology(r.primitive.mesh);
+  EXPECT_TRUE(t.closed_manifold()) << t.describe();
+}
+
+}  // namespace
+
+TEST(CharacteristicPathsReal, BoxAndRotatedBox) {
+  {
+    const RealCase c = run_real(shapes::box(Vec3(0, 0, 0), Vec3(1, 1, 1)), {1, 0, 0}, GridOptions{});
+    EXPECT_TRUE(c.nodes.report.ok()) << failures(c.nodes.report);
+    expect_real_consistent(c);
+    EXPECT_EQ(c.primitive.mesh.hex_count(), 22 * 22 * 22);
+    EXPECT_EQ(c.nodes.paths.size(), 12u);
+    EXPECT_EQ(c.nodes.junction_nodes.size(), 8u);
+    EXPECT_EQ(c.nodes.report.regions, 6);
+  }
+  {
+    GridOptions o;
+    o.cells_along_longest = 20;
+    const RealCase c = run_real(shapes::transformed(shapes::box(Vec3(0, 0, 0), Vec3(1, 1, 1)), rotation_30_30(),
+                                                    Vec3(0.01, 0.02, 0.03)),
+                                {1, 0, 0}, o);
+    EXPECT_TRUE(c.nodes.report.ok()) << failures(c.nodes.report);
+    expect_real_consistent(c);
+    EXPECT_EQ(c.nodes.paths.size(), 12u);
+    EXPECT_EQ(c.nodes.junction_nodes.size(), 8u);
+    EXPECT_EQ(c.nodes.report.regions, 6);
+  }
+}
+
+TEST(CharacteristicPathsReal, Cylinder) {
+  GridOptions o;
+  o.cells_along_longest = 16;
+  const RealCase c = run_real(shapes::cylinder(Vec3(0, 0, 0), Vec3(0, 0, 1.2), 1.0, 48), {1, 0, 0}, o);
+  EXPECT_TRUE(c.nodes.report.ok()) << failures(c.nodes.report);
+  expect_real_consistent(c);
+  ASSERT_EQ(c.nodes.paths.size(), 2u);
+  for (const auto& p : c.nodes.paths) EXPECT_TRUE(p.closed);
+  EXPECT_EQ(c.nodes.report.regions, 3);
+}
+
+TEST(CharacteristicPathsReal, LBlockAndPlateWithHole) {
+  GridOptions o;
+  o.cell_size_world = 0.1;
+  {
+    const RealCase c =
+        run_real(shapes::extrusion({{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}}, {}, 0, 0.8), {1, 0, 0}, o);
+    EXPECT_TRUE(c.nodes.report.ok()) << failures(c.nodes.report);
+    expect_real_consistent(c);
+    EXPECT_EQ(c.nodes.paths.size(), 18u);
+    EXPECT_EQ(c.nodes.report.regions, 8);
+  }
+  {
+    std::vector<shapes::Point2> hole;
+    for (const auto& p : test::regular_polygon(1.5, 1.0, 0.5, 32)) hole.push_back({p[0], p[1]});
+    const RealCase c = run_real(shapes::extrusion({{0, 0}, {3, 0}, {3, 2}, {0, 2}}, {hole}, 0, 0.8), {1, 0, 1}, o);
+    EXPECT_TRUE(c.nodes.report.ok()) << failures(c.nodes.report);
+    expect_real_consistent(c);
+    EXPECT_EQ(c.nodes.paths.size(), 14u);
+    EXPECT_EQ(c.nodes.report.regions, 7);
+  }
+}
+
+TEST(CharacteristicPathsReal, ThinPlateIsATopologyError) {
+  EXPECT_THROW(run_real(shapes::box(Vec3(0, 0, 0), Vec3(1, 1, 0.03)), {1, 0, 0}, GridOptions{}), TopologyError);
 }
