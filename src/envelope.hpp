@@ -45,15 +45,21 @@
 //
 // Starting geometry. Without a Domain every new node starts at the position of the node it stands
 // over (the paper's zero-volume layers; exact counts in tests). With a Domain (Lesson 1: give the
-// layers real thickness before fitting) each outer node starts at its constraint target
-// (constraint_target()) seen from a base point, and each Step-1 node a fraction
-// first_layer_fraction of the way from its base point to its outer node. The base point of a node
-// standing over primitive node v is v itself, except for the top nodes of a slit node v: they are
-// shifted from v into their own sector by slit_offset_fraction of the mean edge length at v, so the
-// two walls of a slit start apart (the primitive node stays, the outer node over it goes onto the
-// curve, the Step-1 and outer nodes of each side go toward their own patch). The shift also keeps a
-// Step-1 node off the straight line from the slit node to the outer node above it, which would make
-// the wall hex flat at that corner. The Mode1 scheme puts its new nodes at their targets.
+// layers real thickness before fitting) every outer node starts at its constraint target
+// (constraint_target()) and every Step-1 node first_layer_fraction of the way from its inner base
+// point to its outer node, so both layers start with real thickness:
+//   - outer node over a primitive node v (a slit node): target of its role seen from v;
+//   - Step-1 node of a sector of a non-slit node v: inner base v, outer node's target seen from v;
+//   - Step-1 node of a sector of a slit node v: both ends shift into the sector (the mean of the
+//     directions from v to the centres of the sector's quads) by slit_offset_fraction of the mean
+//     edge length at v: inner base v + shift, outer target seen from (v's outer node) + shift.
+// So the primitive path node stays, the outer node over it goes onto the curve, and each side's
+// Step-1 and outer nodes go toward their own patch: the two walls of a slit start apart on convex
+// and concave creases alike (on a concave crease, targets seen from v itself would land both sides
+// on the curve), and a Step-1 node does not sit on the line from the slit node to its outer node
+// (a flat wall corner). The Mode1 scheme puts its new nodes at their targets seen from v.
+// Measured (bench_envelope, gap 0.5 cell): every new hex starts with all corner Jacobians positive
+// on boxes and on an L-shaped block; Verdict min scaled Jacobian 0.35 (box) and 0.18 (L).
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -145,6 +151,7 @@ struct EnvelopeReport {
   int hexes_final = 0, nodes_final = 0;
   int boundary_quads_primitive = 0, boundary_quads_final = 0;
   int euler_characteristic = 0;  // of the boundary; every step keeps it (checked)
+  TopologyReport topology_final;  // check_topology() of the returned mesh
   int characteristic_edges = 0;  // distinct primitive edges on a path
   int exposed_edges = 0;         // primitive edges slit by Step 1 (characteristic + end caps, or all)
   int capped_path_ends = 0;      // isolated path ends closed by an end cap
@@ -154,7 +161,8 @@ struct EnvelopeReport {
   int new_hexes = 0;
   int new_hexes_positive_volume = 0;     // exact trilinear volume > 0 (hex_volume)
   int new_hexes_positive_jacobians = 0;  // Verdict Jacobian > 0: every corner (and the centre) positive
-  double new_hexes_min_scaled_jacobian = 1.0;  // Verdict scaled Jacobian, over the new hexes
+  // Verdict scaled Jacobian over the new hexes that have no collapsed edge (those count as not positive above).
+  double new_hexes_min_scaled_jacobian = 1.0;
 };
 
 struct EnvelopeResult {
