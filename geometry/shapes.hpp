@@ -40,15 +40,18 @@ SurfaceMesh merged(const SurfaceMesh& a, const SurfaceMesh& b);
 SurfaceMesh inverted(const SurfaceMesh& s);
 
 // Re-triangulates every maximal edge-connected set of exactly coplanar, equally facing triangles
-// by a constrained Delaunay triangulation of its boundary loops: no vertex moves, vertices inside
-// a flat region are dropped, boundary vertices (also collinear ones) are kept, so the surface is
-// the same point set with better triangles. A region that is not a polygon with holes, or whose
-// triangulation would not match, is kept as it was. Triangle order: by region, regions ordered
-// by their first triangle. Booleans apply it to their result (corefinement leaves slivers).
+// by a constrained Delaunay triangulation of its boundary loops. No vertex moves or is added; a
+// vertex inside a flat region, or on the straight border between exactly two flat regions, is
+// dropped; every other vertex is kept. The surface is the same point set with fewer, better
+// triangles. A region that is not a polygon with holes, or whose triangulation would not cover
+// exactly its area, keeps its triangles (and its vertices). Throws hf::InputError if the surface
+// is not an oriented manifold.
 SurfaceMesh retriangulated_flat_regions(const SurfaceMesh& s);
 
-// Exact booleans (CGAL corefinement on an exact kernel, result rounded to double, then
-// retriangulated_flat_regions).
+// Exact booleans: CGAL corefinement on an exact kernel; the result's flat regions are
+// re-triangulated as above on the exact points (corefinement leaves slivers, and points on tilted
+// planes stop being coplanar once rounded), then rounded to double once. Throws hf::InputError for
+// an operand that is open, non-manifold, self-intersecting or inside out, or when CGAL fails.
 SurfaceMesh boolean_union(const SurfaceMesh& a, const SurfaceMesh& b);
 SurfaceMesh boolean_difference(const SurfaceMesh& a, const SurfaceMesh& b);
 SurfaceMesh boolean_intersection(const SurfaceMesh& a, const SurfaceMesh& b);
