@@ -1,6 +1,8 @@
 #include "geometry/surface_domain.hpp"
 
 #include <CGAL/Polygon_mesh_processing/internal/Side_of_triangle_mesh/Point_inside_vertical_ray_cast.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <cmath>
@@ -10,31 +12,14 @@
 
 #include "geometry/distance_field.hpp"
 #include "geometry/internal/cgal_trees.hpp"
+#include "geometry/internal/closest_bvh.hpp"
 #include "src/common/errors.hpp"
 
 namespace hf {
 namespace {
 
 using internal::K;
-using internal::Point3;
 using internal::to_cgal;
-using internal::to_vec;
-
-// Curves with at most this many segments are searched by brute force (cheaper than a tree walk).
-constexpr size_t kBruteForceSegments = 16;
-
-Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 ab = b - a;
-  const double len2 = ab.squaredNorm();
-  if (len2 == 0.0) return a;
-  const double t = std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
-  return a + t * ab;
-}
-
-struct CurveQuery {
-  std::vector<Vec3> points;  // polyline; closed curves repeat the first point at the end
-  std::unique_ptr<internal::SegmentTree> tree;  // only for long curves
-};
 
 void check_features(const SurfaceMesh& s, const FeatureGraph& g) {
   const int nv = static_cast<int>(s.vertices.size());
@@ -64,8 +49,8 @@ void check_features(const SurfaceMesh& s, const FeatureGraph& g) {
 class SurfaceDomain final : public Domain {
  public:
   SurfaceDomain(const SurfaceMesh& s, const FeatureGraph& g, const DomainOptions& o)
-      : sdf_(s, DistanceFieldOptions{o.voxel_size_world, o.band_width_world}),
-        triangles_(s.triangles),
+      : triangles_(s.triangles),
+        vertices_(s.vertices),
         patch_of_triangle_(g.patch_of_triangle),
         patch_count_(g.patch_count),
         bounds_(bounding_box(s)) {
@@ -82,70 +67,63 @@ class SurfaceDomain final : public Domain {
     for (int t = 0; t < static_cast<int>(s.triangles.size()); ++t)
       for (int v : s.triangles[t]) vert_tris_[fill[v]++] = t;
 
-    all_ = std::make_unique<internal::TriangleTree>(s, std::vector<int>{});
-    std::vector<std::vector<int>> members(patch_count_);
-    for (int t = 0; t < static_cast<int>(s.triangles.size()); ++t) members[patch_of_triangle_[t]].push_back(t);
-    if (patch_count_ == 1) {
-      // The one patch is the whole surface: share the tree.
-      patches_.emplace_back();
-    } else {
-      for (auto& m : members) patches_.push_back(std::make_unique<internal::TriangleTree>(s, m));
-    }
-
-    for (const auto& c : g.curves) {
-      CurveQuery q;
-      for (int v : c.vertices) q.points.push_back(s.vertices[v]);
-      if (c.closed) q.points.push_back(s.vertices[c.vertices.front()]);
-      if (q.points.size() - 1 > kBruteForceSegments) {
-        std::vector<K::Segment_3> segs;
-        for (size_t i = 0; i + 1 < q.points.size(); ++i) segs.emplace_back(to_cgal(q.points[i]), to_cgal(q.points[i + 1]));
-        q.tree = std::make_unique<internal::SegmentTree>(std::move(segs));
-      }
-      curves_.push_back(std::move(q));
-    }
+    // The distance field, the exact tree and the closest-point trees are independent: build them
+    // side by side (each result depends only on the surface, so this stays deterministic).
+    patches_.resize(patch_count_ > 1 ? patch_count_ : 0);  // one patch is the whole surface: it uses all_
+    curves_.resize(g.curves.size());
+    tbb::task_group tasks;
+    tasks.run([&] { sdf_ = std::make_unique<DistanceField>(s, DistanceFieldOptions{o.voxel_size_world, o.band_width_world}); });
+    tasks.run([&] { exact_ = std::make_unique<internal::TriangleTree>(s); });
+    tasks.run([&] { all_ = std::make_unique<internal::ClosestBvh<3>>(internal::triangle_bvh(s)); });
+    tasks.run([&] {
+      std::vector<std::vector<int>> members(patches_.size());
+      for (int t = 0; t < static_cast<int>(s.triangles.size()) && !members.empty(); ++t)
+        members[patch_of_triangle_[t]].push_back(t);
+      tbb::parallel_for(size_t{0}, patches_.size(), [&](size_t p) {
+        patches_[p] = std::make_unique<internal::ClosestBvh<3>>(internal::triangle_bvh(s, members[p]));
+      });
+      tbb::parallel_for(size_t{0}, g.curves.size(), [&](size_t c) {
+        const auto& cv = g.curves[c];
+        std::vector<internal::ClosestBvh<2>::Prim> segs;
+        const size_t n = cv.vertices.size();
+        for (size_t i = 0; i + 1 < n + (cv.closed ? 1 : 0); ++i)
+          segs.push_back({s.vertices[cv.vertices[i]], s.vertices[cv.vertices[(i + 1) % n]]});
+        std::vector<int> ids(segs.size());
+        for (size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<int>(i);
+        curves_[c] = std::make_unique<internal::ClosestBvh<2>>(std::move(segs), std::move(ids));
+      });
+    });
+    tasks.wait();
   }
 
-  double signed_distance(const Vec3& p) const override { return sdf_.signed_distance(p); }
-  double distance_error_world() const override { return sdf_.error_world(); }
-  double band_width_world() const override { return sdf_.band_width_world(); }
+  double signed_distance(const Vec3& p) const override { return sdf_->signed_distance(p); }
+  double distance_error_world() const override { return sdf_->error_world(); }
+  double band_width_world() const override { return sdf_->band_width_world(); }
 
   bool box_intersects_surface(const Vec3& lo, const Vec3& hi) const override {
     const K::Iso_cuboid_3 box(lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
-    return all_->tree.do_intersect(box);
+    return exact_->tree.do_intersect(box);
   }
 
   bool inside(const Vec3& p) const override {
     CGAL::internal::Point_inside_vertical_ray_cast<K, internal::TriangleTree::Tree> cast;
-    return cast(to_cgal(p), all_->tree) != CGAL::ON_UNBOUNDED_SIDE;
+    return cast(to_cgal(p), exact_->tree) != CGAL::ON_UNBOUNDED_SIDE;
   }
 
-  Vec3 closest_on_surface(const Vec3& p) const override { return to_vec(all_->tree.closest_point(to_cgal(p))); }
+  Vec3 closest_on_surface(const Vec3& p) const override { return all_->closest(p).point; }
 
   Vec3 closest_on_patch(const Vec3& p, int patch) const override {
     if (patch < 0 || patch >= patch_count_)
       throw InvariantError("closest_on_patch: patch " + std::to_string(patch) + " outside [0, " +
                            std::to_string(patch_count_) + ")");
-    const internal::TriangleTree& t = patches_[patch] ? *patches_[patch] : *all_;
-    return to_vec(t.tree.closest_point(to_cgal(p)));
+    return (patches_.empty() ? *all_ : *patches_[patch]).closest(p).point;
   }
 
   Vec3 closest_on_curve(const Vec3& p, int curve) const override {
     if (curve < 0 || curve >= curve_count())
       throw InvariantError("closest_on_curve: curve " + std::to_string(curve) + " outside [0, " +
                            std::to_string(curve_count()) + ")");
-    const CurveQuery& q = curves_[curve];
-    if (q.tree) return to_vec(q.tree->tree.closest_point(to_cgal(p)));
-    Vec3 best = q.points[0];
-    double best_d2 = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i + 1 < q.points.size(); ++i) {
-      Vec3 c = closest_on_segment(p, q.points[i], q.points[i + 1]);
-      double d2 = (c - p).squaredNorm();
-      if (d2 < best_d2) {
-        best_d2 = d2;
-        best = c;
-      }
-    }
-    return best;
+    return curves_[curve]->closest(p).point;
   }
 
   Vec3 junction_position(int junction) const override {
@@ -156,17 +134,17 @@ class SurfaceDomain final : public Domain {
   }
 
   int closest_patch(const Vec3& p) const override {
-    const Point3 q = to_cgal(p);
-    const auto [c, t] = all_->closest(q);
-    const double d = std::sqrt(CGAL::squared_distance(q, c));
-    int best = patch_of_triangle_[t];
+    const auto hit = all_->closest(p);
+    const double d = std::sqrt(hit.squared_distance);
+    int best = patch_of_triangle_[hit.id];
     // Ties can only be decided among the triangles around the closest point's edge or vertex.
-    for (int v : triangles_[t])
+    for (int v : triangles_[hit.id])
       for (int k = vert_start_[v]; k < vert_start_[v + 1]; ++k) {
         const int u = vert_tris_[k];
         if (patch_of_triangle_[u] >= best) continue;
-        const double du = std::sqrt(CGAL::squared_distance(q, all_->triangles[u]));
-        if (du <= d + tie_tolerance_) best = patch_of_triangle_[u];
+        const Triangle& t = triangles_[u];
+        const Vec3 q = internal::closest_on_triangle(p, vertices_[t[0]], vertices_[t[1]], vertices_[t[2]]);
+        if ((q - p).norm() <= d + tie_tolerance_) best = patch_of_triangle_[u];
       }
     return best;
   }
@@ -177,16 +155,18 @@ class SurfaceDomain final : public Domain {
   Box3 bounds() const override { return bounds_; }
 
  private:
-  DistanceField sdf_;
+  std::unique_ptr<DistanceField> sdf_;
   std::vector<Triangle> triangles_;
+  std::vector<Vec3> vertices_;
   std::vector<int> patch_of_triangle_;
   int patch_count_;
   Box3 bounds_;
   double tie_tolerance_ = 0.0;
   std::vector<int> vert_start_, vert_tris_;  // vertex -> triangles (CSR)
-  std::unique_ptr<internal::TriangleTree> all_;
-  std::vector<std::unique_ptr<internal::TriangleTree>> patches_;  // null: use all_
-  std::vector<CurveQuery> curves_;
+  std::unique_ptr<internal::TriangleTree> exact_;                  // CGAL: box and inside predicates
+  std::unique_ptr<internal::ClosestBvh<3>> all_;                   // closest points on the surface
+  std::vector<std::unique_ptr<internal::ClosestBvh<3>>> patches_;  // one per patch; empty: all_ is the patch
+  std::vector<std::unique_ptr<internal::ClosestBvh<2>>> curves_;   // segments of each curve
   std::vector<Vec3> junctions_;
 };
 

@@ -7,8 +7,10 @@
 //   - box_intersects_surface, inside: exact predicates on a CGAL AABB tree of all triangles
 //     (inside: ray parity, retrying another ray on a degenerate hit; a point on the surface counts
 //     as inside);
-//   - closest_on_surface / closest_on_patch: CGAL AABB trees (all triangles; one per patch);
-//   - closest_on_curve: the polyline of the curve (an AABB tree of its segments for long curves);
+//   - closest_on_surface / closest_on_patch / closest_on_curve: exact closest points (double
+//     arithmetic) from bounding-volume hierarchies over all triangles, each patch's triangles, and
+//     each curve's polyline segments (geometry/internal/closest_bvh.hpp; 2.2x faster than CGAL's
+//     AABB_tree::closest_point, which visits children in fixed order through filtered predicates);
 //   - closest_patch: patch of the closest triangle; among triangles that meet at the closest point's
 //     edge or vertex and lie equally close (1e-10 of the bounding-box diagonal), the lowest patch id.
 // Every query is const and thread-safe. Ids out of range throw hf::InvariantError.

@@ -1,11 +1,11 @@
 #pragma once
-// Private to geometry/*.cpp: CGAL AABB trees over triangles and segments. Never include this from a
-// public header (CGAL is linked privately into hexforge_geometry).
+// Private to geometry/*.cpp: a CGAL AABB tree over triangles for the exact predicates (box overlap,
+// ray parity). Closest points use internal/closest_bvh.hpp, which is much faster. Never include this
+// from a public header (CGAL is linked privately into hexforge_geometry).
 //
-// A tree keeps iterators into its own vectors, so it is built in place and never copied or moved:
-// hold it by std::unique_ptr. After construction every query is const and thread-safe (the tree and
-// its distance-query KD-tree are built eagerly, so no query triggers a lazy build).
-#include <CGAL/AABB_segment_primitive.h>
+// The tree keeps iterators into its own vector, so it is built in place and never copied or moved:
+// hold it by std::unique_ptr. It is built eagerly, so no const query triggers a lazy build, and
+// const queries are thread-safe.
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -29,53 +29,19 @@ struct TriangleTree {
   using Traits = CGAL::AABB_traits<K, Primitive>;
   using Tree = CGAL::AABB_tree<Traits>;
 
-  std::vector<K::Triangle_3> triangles;
-  std::vector<int> ids;  // surface triangle id of each entry
+  std::vector<K::Triangle_3> triangles;  // surface triangle t at index t
   Tree tree;
 
-  // Triangles `which` of the surface (all if empty). Zero-area triangles are kept: CGAL handles them.
-  TriangleTree(const SurfaceMesh& s, const std::vector<int>& which) {
-    if (which.empty()) {
-      ids.resize(s.triangles.size());
-      for (size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<int>(i);
-    } else {
-      ids = which;
-    }
-    triangles.reserve(ids.size());
-    for (int t : ids) {
-      const Triangle& tr = s.triangles[t];
+  explicit TriangleTree(const SurfaceMesh& s) {
+    triangles.reserve(s.triangles.size());
+    for (const Triangle& tr : s.triangles)
       triangles.emplace_back(to_cgal(s.vertices[tr[0]]), to_cgal(s.vertices[tr[1]]), to_cgal(s.vertices[tr[2]]));
-    }
     tree.insert(triangles.cbegin(), triangles.cend());
+    tree.do_not_accelerate_distance_queries();
     tree.build();
-    tree.accelerate_distance_queries();
   }
   TriangleTree(const TriangleTree&) = delete;
   TriangleTree& operator=(const TriangleTree&) = delete;
-
-  // Closest point and the surface triangle id holding it.
-  std::pair<Point3, int> closest(const Point3& p) const {
-    auto pp = tree.closest_point_and_primitive(p);
-    return {pp.first, ids[static_cast<size_t>(pp.second - triangles.cbegin())]};
-  }
-};
-
-struct SegmentTree {
-  using Iterator = std::vector<K::Segment_3>::const_iterator;
-  using Primitive = CGAL::AABB_segment_primitive<K, Iterator>;
-  using Traits = CGAL::AABB_traits<K, Primitive>;
-  using Tree = CGAL::AABB_tree<Traits>;
-
-  std::vector<K::Segment_3> segments;
-  Tree tree;
-
-  explicit SegmentTree(std::vector<K::Segment_3> segs) : segments(std::move(segs)) {
-    tree.insert(segments.cbegin(), segments.cend());
-    tree.build();
-    tree.accelerate_distance_queries();
-  }
-  SegmentTree(const SegmentTree&) = delete;
-  SegmentTree& operator=(const SegmentTree&) = delete;
 };
 
 }  // namespace hf::internal

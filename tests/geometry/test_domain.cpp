@@ -227,6 +227,13 @@ TEST(SurfaceDomainTest, JunctionsAndCounts) {
   EXPECT_THROW(dom->closest_on_patch({0, 0, 0}, 6), InvariantError);
 }
 
+TEST(SurfaceDomainTest, BadOptionsThrowOptionError) {
+  SurfaceMesh s = fs::grid_box({0, 0, 0}, {1, 1, 1}, 1);
+  FeatureGraph g = find_features(s);
+  EXPECT_THROW(make_surface_domain(s, g, {-0.1, 0.3}), OptionError);
+  EXPECT_THROW(make_surface_domain(s, g, {0.1, 0.0}), OptionError);
+}
+
 TEST(SurfaceDomainTest, MismatchedFeatureGraphThrows) {
   SurfaceMesh s = fs::grid_box({0, 0, 0}, {1, 1, 1}, 2);
   FeatureGraph g = find_features(fs::grid_box({0, 0, 0}, {1, 1, 1}, 1));

@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <set>
 #include <string>
 
 #include "geometry/features.hpp"
+#include "geometry/shapes.hpp"
 #include "src/common/errors.hpp"
 #include "support/feature_shapes.hpp"
 
@@ -318,6 +320,38 @@ TEST(Features, DeterministicAcrossRuns) {
   ASSERT_EQ(a.curves.size(), b.curves.size());
   for (size_t i = 0; i < a.curves.size(); ++i) EXPECT_EQ(a.curves[i].vertices, b.curves[i].vertices);
   EXPECT_EQ(a.patch_of_triangle, b.patch_of_triangle);
+}
+
+TEST(Features, ProceduralShapesLibrary) {
+  FeatureGraph box = find_features(hf::shapes::box({-1, -2, -3}, {4, 5, 6}));
+  EXPECT_EQ(box.curves.size(), 12u);
+  EXPECT_EQ(box.junctions.size(), 8u);
+  EXPECT_EQ(box.patch_count, 6);
+
+  SurfaceMesh cyl = hf::shapes::cylinder({1, 2, 3}, {0.3, -0.2, 2.0}, 0.7, 64);
+  FeatureGraph c = find_features(cyl);
+  expect_consistent(cyl, c);
+  ASSERT_EQ(c.curves.size(), 2u);
+  EXPECT_TRUE(c.curves[0].closed && c.curves[1].closed);
+  EXPECT_EQ(c.curves[0].vertices.size(), 64u);
+  EXPECT_EQ(c.patch_count, 3);
+
+  FeatureGraph sph = find_features(hf::shapes::sphere({0, 0, 0}, 2.0, 3));
+  EXPECT_EQ(sph.curves.size(), 0u);
+  EXPECT_EQ(sph.patch_count, 1);
+
+  // A plate with a 72-segment through hole: 12 box edges, 2 closed rims, 6 + 1 patches.
+  std::vector<hf::shapes::Point2> hole;
+  for (int i = 0; i < 72; ++i) hole.push_back({4 + 1.5 * std::cos(2 * M_PI * i / 72), 3 + 1.5 * std::sin(2 * M_PI * i / 72)});
+  SurfaceMesh plate = hf::shapes::extrusion({{0, 0}, {8, 0}, {8, 6}, {0, 6}}, {hole}, 0.0, 2.0);
+  FeatureReport rep;
+  FeatureGraph pg = find_features(plate, {}, &rep);
+  expect_consistent(plate, pg);
+  EXPECT_EQ(pg.curves.size(), 14u);
+  EXPECT_EQ(pg.junctions.size(), 8u);
+  EXPECT_EQ(pg.patch_count, 7);
+  EXPECT_EQ(rep.closed_curves, 2);
+  for (const auto& cv : pg.curves) EXPECT_NE(cv.patch_left, cv.patch_right);
 }
 
 // ---- feature-file errors --------------------------------------------------------------------------

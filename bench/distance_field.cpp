@@ -1,0 +1,192 @@
+// Benchmark of stage 1's geometry: find_features, the distance field and the AABB trees of
+// make_surface_domain, and the queries the later stages make, on a ~1M-triangle torus (and the
+// a plate with a hole). Prints one table; asserts nothing.
+//
+//   cmake --build build --target bench_distance_field && ./build/bench/bench_distance_field [major minor]
+#include <sys/resource.h>
+
+#include <time.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "geometry/distance_field.hpp"
+#include "geometry/features.hpp"
+#include "geometry/shapes.hpp"
+#include "geometry/surface_domain.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;  // Linux reports KiB
+}
+
+std::vector<hf::Vec3> random_points(const hf::Box3& b, double margin, size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<hf::Vec3> pts(n);
+  const hf::Vec3 lo = b.lo - hf::Vec3::Constant(margin), size = b.size() + hf::Vec3::Constant(2 * margin);
+  for (auto& p : pts) p = lo + hf::Vec3(u(rng), u(rng), u(rng)).cwiseProduct(size);
+  return pts;
+}
+
+// Wall seconds, and the process CPU seconds since the previous row (all threads; other load on the
+// machine inflates wall time, not CPU time).
+double g_cpu_mark = 0.0;
+void row(const char* what, double s, const std::string& extra = {}) {
+  const double cpu = cpu_seconds();
+  std::printf("  %-46s %8.3f s wall %8.3f s cpu  %s\n", what, s, cpu - g_cpu_mark, extra.c_str());
+  g_cpu_mark = cpu_seconds();
+}
+void mark() { g_cpu_mark = cpu_seconds(); }
+
+// Runs f(i) for i in [0, n) on `threads` threads; returns wall seconds.
+template <class F>
+double timed_parallel(size_t n, int threads, F f) {
+  auto t0 = Clock::now();
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (size_t i = n * t / threads; i < n * (t + 1) / threads; ++i) f(i);
+    });
+  for (auto& th : pool) th.join();
+  return seconds_since(t0);
+}
+
+void bench(const char* name, const hf::SurfaceMesh& s, double cell_world, double band_cells) {
+  std::printf("%s: %zu triangles, %zu vertices, cell %.3g, voxel %.3g (cell/4), band %.3g (%.3g cells)\n", name,
+              s.triangles.size(), s.vertices.size(), cell_world, cell_world / 4, band_cells * cell_world,
+              band_cells);
+  const hf::DomainOptions dopt{cell_world / 4, band_cells * cell_world};
+
+  mark();
+  auto t0 = Clock::now();
+  hf::FeatureReport rep;
+  hf::FeatureGraph g = hf::find_features(s, {}, &rep);
+  const double t_features = seconds_since(t0);
+  row("find_features", t_features,
+      std::to_string(g.curves.size()) + " curves, " + std::to_string(g.junctions.size()) + " junctions, " +
+          std::to_string(g.patch_count) + " patches");
+
+  t0 = Clock::now();
+  std::size_t voxels = 0, sdf_bytes = 0;
+  {
+    hf::DistanceField f(s, {dopt.voxel_size_world, dopt.band_width_world});
+    voxels = f.active_voxel_count();
+    sdf_bytes = f.memory_bytes();
+  }
+  row("DistanceField alone", seconds_since(t0),
+      std::to_string(voxels) + " active voxels, " + std::to_string(sdf_bytes >> 20) + " MiB");
+
+  t0 = Clock::now();
+  auto dom = hf::make_surface_domain(s, g, dopt);
+  const double t_domain = seconds_since(t0);
+  row("make_surface_domain (SDF + trees)", t_domain);
+  std::printf("  %-46s %8.3f s wall\n", "features + domain", t_features + t_domain);
+
+  const hf::Box3 b = dom->bounds();
+  const auto pts = random_points(b, 3 * cell_world, 1000000, 1);
+  mark();
+  for (int threads : {1, 2}) {
+    double sum = 0;
+    std::vector<double> out(pts.size());
+    double t = timed_parallel(pts.size(), threads, [&](size_t i) { out[i] = dom->signed_distance(pts[i]); });
+    for (double v : out) sum += v;
+    row(("1M signed_distance, " + std::to_string(threads) + " thread(s)").c_str(), t,
+        "checksum " + std::to_string(sum));
+  }
+  // Points near the surface, as the smoother asks: jitter closest points by up to one cell.
+  std::vector<hf::Vec3> near(100000);
+  {
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> u(-cell_world, cell_world);
+    for (size_t i = 0; i < near.size(); ++i)
+      near[i] = dom->closest_on_surface(pts[i]) + hf::Vec3(u(rng), u(rng), u(rng));
+  }
+  mark();
+  for (int threads : {1, 2}) {
+    std::vector<hf::Vec3> out(near.size());
+    double t = timed_parallel(near.size(), threads, [&](size_t i) { out[i] = dom->closest_on_surface(near[i]); });
+    row(("100k closest_on_surface (near), " + std::to_string(threads) + " thr").c_str(), t);
+  }
+  {
+    std::vector<hf::Vec3> out(near.size());
+    double t = timed_parallel(near.size(), 1, [&](size_t i) { out[i] = dom->closest_on_surface(pts[i]); });
+    row("100k closest_on_surface (anywhere), 1 thr", t);
+  }
+  if (dom->patch_count() > 0) {
+    std::vector<hf::Vec3> out(near.size());
+    double t = timed_parallel(near.size(), 1, [&](size_t i) {
+      out[i] = dom->closest_on_patch(near[i], static_cast<int>(i % dom->patch_count()));
+    });
+    row("100k closest_on_patch (near), 1 thr", t);
+  }
+  if (dom->curve_count() > 0) {
+    std::vector<hf::Vec3> out(near.size());
+    double t = timed_parallel(near.size(), 1, [&](size_t i) {
+      out[i] = dom->closest_on_curve(near[i], static_cast<int>(i % dom->curve_count()));
+    });
+    row("100k closest_on_curve (near), 1 thr", t);
+  }
+  {
+    std::vector<int> out(near.size());
+    double t = timed_parallel(near.size(), 1, [&](size_t i) { out[i] = dom->closest_patch(near[i]); });
+    row("100k closest_patch (near), 1 thr", t);
+  }
+  {
+    std::vector<char> out(near.size());
+    double t = timed_parallel(near.size(), 1, [&](size_t i) { out[i] = dom->inside(pts[i]); });
+    row("100k inside, 1 thr", t);
+  }
+  {
+    std::vector<char> out(near.size());
+    const hf::Vec3 half = hf::Vec3::Constant(cell_world / 2);
+    double t = timed_parallel(near.size(), 1, [&](size_t i) {
+      out[i] = dom->box_intersects_surface(near[i] - half, near[i] + half);
+    });
+    row("100k box_intersects_surface (cell, near), 1 thr", t);
+  }
+  std::printf("  peak RSS so far: %.0f MiB\n\n", peak_rss_mb());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int major = argc > 2 ? std::atoi(argv[1]) : 1000;
+  const int minor = argc > 2 ? std::atoi(argv[2]) : 500;
+  std::printf("hexforge bench: distance field and closest points (%u hardware threads)\n\n",
+              std::thread::hardware_concurrency());
+  {
+    // A 80 x 60 x 20 plate with a 72-segment through hole: flat patches, straight and round curves.
+    std::vector<hf::shapes::Point2> hole;
+    for (int i = 0; i < 72; ++i)
+      hole.push_back({40 + 15 * std::cos(2 * M_PI * i / 72), 30 + 15 * std::sin(2 * M_PI * i / 72)});
+    hf::SurfaceMesh plate = hf::shapes::extrusion({{0, 0}, {80, 0}, {80, 60}, {0, 60}}, {hole}, 0.0, 20.0);
+    bench("plate with hole", plate, 1.0, 3.0);
+  }
+  auto t0 = Clock::now();
+  hf::SurfaceMesh torus = hf::shapes::torus({0, 0, 0}, 30.0, 10.0, major, minor);
+  row("generate torus", seconds_since(t0));
+  bench("torus R30 r10", torus, 1.0, 3.0);
+  bench("torus R30 r10", torus, 1.0, 1.5);
+  std::printf("peak RSS: %.0f MiB\n", peak_rss_mb());
+  return 0;
+}
