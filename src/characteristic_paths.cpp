@@ -377,38 +377,6 @@ class Router {
   int stamp_ = 0;
 };
 
-// Junction nodes: nearest boundary node with at least as many edges as curve ends at the junction,
-// distinct per junction, assigned greedily by distance.
-std::vector<int> choose_junction_nodes(const Boundary& B, const std::vector<Vec3>& junction_pos,
-                                       const std::vector<int>& ends_at) {
-  constexpr size_t kCandidates = 8;
-  struct Cand {
-    double d;
-    int j, u;
-  };
-  std::vector<Cand> all;
-  std::vector<std::pair<double, int>> near;
-  for (int j = 0; j < static_cast<int>(junction_pos.size()); ++j) {
-    near.clear();
-    for (int u = 0; u < static_cast<int>(B.pos.size()); ++u)
-      if (B.adj_begin[u + 1] - B.adj_begin[u] >= ends_at[j]) near.emplace_back((B.pos[u] - junction_pos[j]).squaredNorm(), u);
-    const size_t k = std::min(kCandidates, near.size());
-    std::partial_sort(near.begin(), near.begin() + static_cast<long>(k), near.end());
-    for (size_t i = 0; i < k; ++i) all.push_back({near[i].first, j, near[i].second});
-  }
-  std::sort(all.begin(), all.end(), [](const Cand& a, const Cand& b) {
-    return a.d != b.d ? a.d < b.d : a.j != b.j ? a.j < b.j : a.u < b.u;
-  });
-  std::vector<int> node(junction_pos.size(), -1);
-  std::vector<char> taken(B.pos.size(), 0);
-  for (const auto& c : all) {
-    if (node[c.j] >= 0 || taken[c.u]) continue;
-    node[c.j] = c.u;
-    taken[c.u] = 1;
-  }
-  return node;
-}
-
 struct CurveInput {
   Polyline line;
   const CharacteristicCurve* curve = nullptr;
@@ -446,8 +414,134 @@ std::vector<int> ccw_neighbours(const Boundary& B, int J) {
   return order;
 }
 
+// The curve ends meeting at one junction, with what is needed to fit them to a node's edges.
+struct JunctionEnds {
+  std::vector<std::pair<int, int>> slots;  // (curve, end: 0 = its start, 1 = its end)
+  std::vector<Vec3> tangent;               // unit, leaving the junction along the curve
+  std::vector<size_t> by_angle;            // slots in counter-clockwise order about the normal
+};
+
+// Cyclic order of the ends: by the order of their first surface edges in the junction vertex's
+// triangle fan (`fan`: neighbour vertices counter-clockwise seen from outside), exact even when a
+// curve leaves along the normal; without a fan (non-manifold vertex), by angle about `normal`.
+JunctionEnds junction_ends(const std::vector<std::pair<int, int>>& slots, const std::vector<CurveInput>& curves,
+                           const Vec3& position, const Vec3& normal, const std::vector<int>& fan, double h) {
+  JunctionEnds je;
+  je.slots = slots;
+  const size_t k = slots.size();
+  std::vector<double> angle(k, 0.0);
+  for (size_t a = 0; a < k; ++a) {
+    const Polyline& pl = curves[slots[a].first].line;
+    const double step = std::min(0.5 * pl.length, 2.0 * h);
+    je.tangent.push_back((pl.at(slots[a].second == 0 ? step : pl.length - step) - position).normalized());
+  }
+  bool by_fan = !fan.empty();
+  for (size_t a = 0; a < k && by_fan; ++a) {
+    const auto& verts = curves[slots[a].first].curve->vertices;
+    const int next = slots[a].second == 0 ? verts[1] : verts[verts.size() - 2];
+    const auto it = std::find(fan.begin(), fan.end(), next);
+    if (it == fan.end()) by_fan = false;
+    angle[a] = static_cast<double>(it - fan.begin());
+  }
+  if (k > 0 && !by_fan) {
+    Vec3 u = je.tangent[0] - je.tangent[0].dot(normal) * normal;
+    if (u.norm() < 1e-12) u = normal.unitOrthogonal();
+    u.normalize();
+    const Vec3 w = normal.cross(u);
+    for (size_t a = 0; a < k; ++a) angle[a] = std::atan2(je.tangent[a].dot(w), je.tangent[a].dot(u));
+  }
+  je.by_angle.resize(k);
+  std::iota(je.by_angle.begin(), je.by_angle.end(), size_t{0});
+  std::stable_sort(je.by_angle.begin(), je.by_angle.end(), [&](size_t x, size_t y) { return angle[x] < angle[y]; });
+  return je;
+}
+
+// Assigns the curve ends to distinct edges of node J in the same cyclic order (counter-clockwise
+// seen from outside; independent shortest paths may swap two curves there and mix up the patches
+// between them), maximising the total cosine between edge and tangent. allowed(v): may the edge to
+// neighbour v serve slot a. Returns the total (-inf if impossible); pick[a] = neighbour node.
+template <class Allowed>
+double fit_ends_to_node(const Boundary& B, int J, const JunctionEnds& je, Allowed allowed, std::vector<int>& pick) {
+  const std::vector<int> nbr = ccw_neighbours(B, J);
+  const size_t k = je.slots.size(), m = nbr.size();
+  pick.assign(k, -1);
+  if (k == 0) return 0.0;
+  if (k > m) return -kInf;
+  std::vector<std::vector<double>> score(k, std::vector<double>(m, -kInf));
+  for (size_t a = 0; a < k; ++a)
+    for (size_t b = 0; b < m; ++b)
+      if (allowed(a, nbr[b])) score[a][b] = (B.pos[nbr[b]] - B.pos[J]).normalized().dot(je.tangent[a]);
+  // The first end (by angle) takes edge b0, each next end an edge further round, within one turn.
+  std::vector<size_t> cur(k), best_pick;
+  double best = -kInf;
+  std::function<void(size_t, size_t, size_t, double)> search = [&](size_t idx, size_t b0, size_t next_offset,
+                                                                    double total) {
+    if (total == -kInf) return;
+    if (idx == k) {
+      if (total > best) {
+        best = total;
+        best_pick = cur;
+      }
+      return;
+    }
+    for (size_t off = next_offset; off + (k - idx) <= m; ++off) {
+      const size_t b = (b0 + off) % m;
+      cur[je.by_angle[idx]] = b;
+      search(idx + 1, b0, off + 1, total + score[je.by_angle[idx]][b]);
+    }
+  };
+  for (size_t b0 = 0; b0 < m; ++b0) {
+    cur[je.by_angle[0]] = b0;
+    search(1, b0, 1, score[je.by_angle[0]][b0]);
+  }
+  if (best_pick.empty()) return -kInf;
+  for (size_t a = 0; a < k; ++a) pick[a] = nbr[best_pick[a]];
+  return best;
+}
+
+// Junction nodes, distinct per junction: among the nearest boundary nodes, the one minimising
+// distance / h + (number of curve ends - total cosine of the best edge fit), so that a node whose
+// edges point along the curves wins over a slightly nearer one whose edges do not.
+std::vector<int> choose_junction_nodes(const Boundary& B, const std::vector<Vec3>& junction_pos,
+                                       const std::vector<JunctionEnds>& ends) {
+  constexpr size_t kCandidates = 16;
+  struct Cand {
+    double cost;
+    int j, u;
+  };
+  std::vector<Cand> all;
+  std::vector<std::pair<double, int>> near;
+  std::vector<int> pick;
+  for (int j = 0; j < static_cast<int>(junction_pos.size()); ++j) {
+    const int k = static_cast<int>(ends[j].slots.size());
+    near.clear();
+    for (int u = 0; u < static_cast<int>(B.pos.size()); ++u)
+      if (B.adj_begin[u + 1] - B.adj_begin[u] >= k) near.emplace_back((B.pos[u] - junction_pos[j]).squaredNorm(), u);
+    const size_t n = std::min(kCandidates, near.size());
+    std::partial_sort(near.begin(), near.begin() + static_cast<long>(n), near.end());
+    for (size_t i = 0; i < n; ++i) {
+      const int u = near[i].second;
+      const double fit = fit_ends_to_node(B, u, ends[j], [](size_t, int) { return true; }, pick);
+      if (fit == -kInf) continue;
+      all.push_back({std::sqrt(near[i].first) / B.h + (k - fit), j, u});
+    }
+  }
+  std::sort(all.begin(), all.end(), [](const Cand& a, const Cand& b) {
+    return a.cost != b.cost ? a.cost < b.cost : a.j != b.j ? a.j < b.j : a.u < b.u;
+  });
+  std::vector<int> node(junction_pos.size(), -1);
+  std::vector<char> taken(B.pos.size(), 0);
+  for (const auto& c : all) {
+    if (node[c.j] >= 0 || taken[c.u]) continue;
+    node[c.j] = c.u;
+    taken[c.u] = 1;
+  }
+  return node;
+}
+
 Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, const std::vector<Vec3>& junction_pos,
-                  const std::vector<Vec3>& junction_normal, const std::vector<int>& order, const PathOptions& opt) {
+                  const std::vector<Vec3>& junction_normal, const std::vector<std::vector<int>>& junction_fan,
+                  const std::vector<int>& order, const PathOptions& opt) {
   Attempt at;
   at.path.assign(curves.size(), {});
   at.closed.assign(curves.size(), 0);
@@ -462,10 +556,11 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
     if (cv.start_junction >= 0) slots[cv.start_junction].emplace_back(c, 0);
     if (cv.end_junction >= 0) slots[cv.end_junction].emplace_back(c, 1);
   }
-  std::vector<int> ends_at(njunctions);
-  for (int j = 0; j < njunctions; ++j) ends_at[j] = static_cast<int>(slots[j].size());
-  at.junction_node = choose_junction_nodes(B, junction_pos, ends_at);
-  for (int j = 0; j < static_cast<int>(junction_pos.size()); ++j) {
+  std::vector<JunctionEnds> ends;
+  for (int j = 0; j < njunctions; ++j)
+    ends.push_back(junction_ends(slots[j], curves, junction_pos[j], junction_normal[j], junction_fan[j], B.h));
+  at.junction_node = choose_junction_nodes(B, junction_pos, ends);
+  for (int j = 0; j < njunctions; ++j) {
     if (at.junction_node[j] >= 0) {
       router.owner(at.junction_node[j]) = kJunctionOwner;
     } else {
@@ -474,76 +569,24 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
                                          fmt(junction_pos[j])});
     }
   }
-  // At every junction node, reserve one edge per curve end. The curve ends, in counter-clockwise
-  // order around the junction's normal, get edges in the same cyclic order around the junction node
-  // (independent shortest paths may swap two curves there and mix up the patches between them);
-  // among those assignments, the one with the best total cosine between edge and curve tangent.
+  // At every junction node, reserve one edge per curve end (fit_ends_to_node): a neighbour that is
+  // free, or the junction node at the curve's other end (a one-edge path).
   std::vector<std::array<int, 2>> hop(ncurves, {-1, -1});
+  std::vector<int> pick;
   for (int j = 0; j < njunctions; ++j) {
     const int J = at.junction_node[j];
-    const auto& sl = slots[j];
-    if (J < 0 || sl.empty()) continue;
-    const std::vector<int> nbr = ccw_neighbours(B, J);
-    const size_t k = sl.size(), m = nbr.size();
-    if (k > m) continue;  // too few edges: those curves route freely
-    const Vec3& n = junction_normal[j];
-    std::vector<Vec3> tangent(k);
-    std::vector<double> angle(k);
-    for (size_t a = 0; a < k; ++a) {
-      const auto [c, end] = sl[a];
-      const Polyline& pl = curves[c].line;
-      const double step = std::min(0.5 * pl.length, 2.0 * B.h);
-      tangent[a] = (pl.at(end == 0 ? step : pl.length - step) - junction_pos[j]).normalized();
-    }
-    Vec3 u = tangent[0] - tangent[0].dot(n) * n;
-    if (u.norm() < 1e-12) u = n.unitOrthogonal();
-    u.normalize();
-    const Vec3 w = n.cross(u);
-    for (size_t a = 0; a < k; ++a) angle[a] = std::atan2(tangent[a].dot(w), tangent[a].dot(u));
-    std::vector<size_t> by_angle(k);
-    std::iota(by_angle.begin(), by_angle.end(), size_t{0});
-    std::stable_sort(by_angle.begin(), by_angle.end(), [&](size_t x, size_t y) { return angle[x] < angle[y]; });
-    std::vector<std::vector<double>> score(k, std::vector<double>(m, -kInf));
-    for (size_t a = 0; a < k; ++a) {
-      const auto [c, end] = sl[a];
+    if (J < 0 || ends[j].slots.empty()) continue;
+    auto allowed = [&](size_t a, int v) {
+      const auto [c, end] = ends[j].slots[a];
       const CharacteristicCurve& cv = *curves[c].curve;
       const int other = end == 0 ? cv.end_junction : cv.start_junction;
-      const int other_node = other >= 0 ? at.junction_node[other] : -1;
-      for (size_t b = 0; b < m; ++b) {
-        const int v = nbr[b];
-        if (router.owner(v) != kFree && v != other_node) continue;
-        score[a][b] = (B.pos[v] - B.pos[J]).normalized().dot(tangent[a]);
-      }
-    }
-    // Cyclic-order-preserving choices: the first slot (by angle) takes edge b0, each next slot an
-    // edge further counter-clockwise, all within one turn.
-    std::vector<size_t> pick(k), best_pick;
-    double best = -kInf;
-    std::function<void(size_t, size_t, size_t, double)> search = [&](size_t idx, size_t b0, size_t next_offset,
-                                                                      double total) {
-      if (total == -kInf) return;
-      if (idx == k) {
-        if (total > best) {
-          best = total;
-          best_pick = pick;
-        }
-        return;
-      }
-      for (size_t off = next_offset; off + (k - idx) <= m; ++off) {
-        const size_t b = (b0 + off) % m;
-        pick[by_angle[idx]] = b;
-        search(idx + 1, b0, off + 1, total + score[by_angle[idx]][b]);
-      }
+      return router.owner(v) == kFree || (other >= 0 && v == at.junction_node[other]);
     };
-    for (size_t b0 = 0; b0 < m; ++b0) {
-      pick[by_angle[0]] = b0;
-      search(1, b0, 1, score[by_angle[0]][b0]);
-    }
-    if (best_pick.empty()) continue;
-    for (size_t a = 0; a < k; ++a) {
-      const int v = nbr[best_pick[a]];
-      hop[sl[a].first][sl[a].second] = v;
-      if (router.owner(v) == kFree) router.owner(v) = sl[a].first;
+    if (fit_ends_to_node(B, J, ends[j], allowed, pick) == -kInf) continue;  // those curves route freely
+    for (size_t a = 0; a < ends[j].slots.size(); ++a) {
+      const int v = pick[a];
+      hop[ends[j].slots[a].first][ends[j].slots[a].second] = v;
+      if (router.owner(v) == kFree) router.owner(v) = ends[j].slots[a].first;
     }
   }
   for (int c : order) {
@@ -588,10 +631,10 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
       const int s = end_node(cv.start_junction, 0.0);
       const int t = end_node(cv.end_junction, L);
       anchors.emplace_back(0.0, s);
-      // A strongly curved open curve (ends close together) is routed in thirds so that the tube
-      // cannot short-cut between its ends.
+      // A curved open curve (an arc, a bend) is routed in thirds so that a tube around it cannot
+      // short-cut across the bend.
       const double chord = (pl.p.back() - pl.p.front()).norm();
-      if (L > 1.5 * chord + 2.0 * opt.tube_radius_cells * B.h) {
+      if (L > 1.05 * chord + B.h) {
         interior_anchor(L / 3.0);
         interior_anchor(2.0 * L / 3.0);
       }
@@ -820,17 +863,47 @@ CharacteristicNodes select_characteristic_nodes(HexMesh& mesh, const Domain& dom
     junction_pos.push_back(surface.vertices[j.vertex]);
   }
 
-  // Outward normal at each junction (area-weighted over its triangles), to order its curves.
+  // At each junction vertex: its triangle fan (neighbour vertices counter-clockwise seen from
+  // outside; empty if the fan is not one cycle) and, as a fallback, its outward normal.
   std::vector<Vec3> junction_normal(features.junctions.size(), Vec3::Zero());
+  std::vector<std::vector<int>> junction_fan(features.junctions.size());
   {
     std::vector<int> junction_of_vertex(surface.vertices.size(), -1);
     for (size_t j = 0; j < features.junctions.size(); ++j) junction_of_vertex[features.junctions[j].vertex] = static_cast<int>(j);
+    std::vector<std::vector<std::pair<int, int>>> steps(features.junctions.size());
     for (const auto& t : surface.triangles) {
       const Vec3 n = (surface.vertices[t[1]] - surface.vertices[t[0]]).cross(surface.vertices[t[2]] - surface.vertices[t[0]]);
-      for (int v : t)
-        if (v >= 0 && v < nv && junction_of_vertex[v] >= 0) junction_normal[junction_of_vertex[v]] += n;
+      for (int k = 0; k < 3; ++k) {
+        const int v = t[k];
+        if (v < 0 || v >= nv || junction_of_vertex[v] < 0) continue;
+        const int j = junction_of_vertex[v];
+        junction_normal[j] += n.norm() > 0 ? Vec3(n.normalized()) : Vec3(Vec3::Zero());
+        steps[j].emplace_back(t[(k + 1) % 3], t[(k + 2) % 3]);
+      }
     }
     for (auto& n : junction_normal) n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3(Vec3::UnitZ());
+    for (size_t j = 0; j < steps.size(); ++j) {
+      auto& st = steps[j];
+      std::sort(st.begin(), st.end());
+      bool ok = !st.empty();
+      for (size_t i = 1; i < st.size() && ok; ++i) ok = st[i].first != st[i - 1].first;
+      std::vector<int> fan;
+      if (ok) {
+        int cur = st.front().first;
+        for (size_t guard = 0; guard < st.size(); ++guard) {
+          fan.push_back(cur);
+          const auto it = std::lower_bound(st.begin(), st.end(), std::make_pair(cur, std::numeric_limits<int>::min()));
+          if (it == st.end() || it->first != cur) {
+            ok = false;
+            break;
+          }
+          cur = it->second;
+          if (cur == fan.front()) break;
+        }
+        ok = ok && cur == fan.front() && fan.size() == st.size();
+      }
+      if (ok) junction_fan[j] = fan;
+    }
   }
   const Boundary B = make_boundary(mesh);
   std::vector<int> closest_patch_of_quad(B.quads.size());
@@ -852,7 +925,7 @@ CharacteristicNodes select_characteristic_nodes(HexMesh& mesh, const Domain& dom
     if (std::find(tried.begin(), tried.end(), order) != tried.end()) break;
     tried.push_back(order);
     ++passes;
-    Attempt at = route_all(B, curves, junction_pos, junction_normal, order, options);
+    Attempt at = route_all(B, curves, junction_pos, junction_normal, junction_fan, order, options);
     Evaluation ev = evaluate(B, at, curves, closest_patch_of_quad, npatch);
     const size_t nf = ev.failures.size();
     if (nf < best_failures) {
