@@ -320,13 +320,13 @@ struct RealCase {
   CharacteristicNodes nodes;
 };
 
-RealCase run_real(SurfaceMesh s, const ExpectedTopology& topo, const GridOptions& grid) {
+RealCase run_real(SurfaceMesh s, const ExpectedTopology& topo, const GridOptions& grid, double voxel_cells = 0.25) {
   RealCase c;
   c.surface = std::move(s);
   c.features = find_features(c.surface);
   const double h = resolve_cell_size(grid, bounding_box(c.surface));
   DomainOptions d;
-  d.voxel_size_world = h / 4;
+  d.voxel_size_world = voxel_cells * h;
   d.band_width_world = 3 * h;
   c.domain = make_surface_domain(c.surface, c.features, d);
   c.primitive = build_primitive_mesh(*c.domain, topo, grid);
@@ -408,4 +408,17 @@ TEST(CharacteristicPathsReal, LBlockAndPlateWithHole) {
 
 TEST(CharacteristicPathsReal, ThinPlateIsATopologyError) {
   EXPECT_THROW(run_real(shapes::box(Vec3(0, 0, 0), Vec3(1, 1, 0.03)), {1, 0, 0}, GridOptions{}), TopologyError);
+}
+
+TEST(CharacteristicPathsReal, CrankshaftQuarter) {
+  // The default case: 27 curves (arcs, steps of 2 mm, the collar's concentric arcs 4.8 cells apart)
+  // and 18 junctions on the symmetry planes.
+  GridOptions o;
+  o.target_hex_count = 30000;
+  const RealCase c = run_real(shapes::crankshaft_quarter(), {1, 0, 0}, o, 0.5);
+  EXPECT_TRUE(c.nodes.report.ok()) << failures(c.nodes.report);
+  expect_real_consistent(c);
+  EXPECT_EQ(c.nodes.paths.size(), c.features.curves.size());
+  EXPECT_EQ(c.nodes.report.regions, c.features.patch_count);
+  for (const auto& p : c.nodes.report.patches) EXPECT_EQ(p.regions, 1);
 }
