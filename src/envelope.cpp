@@ -64,9 +64,10 @@ struct BoundaryGraph {
   }
 };
 
-BoundaryGraph boundary_graph(const HexMesh& mesh) {
+// quads: boundary_quads(mesh).
+BoundaryGraph boundary_graph(std::vector<BoundaryQuad> quads) {
   BoundaryGraph g;
-  g.quads = boundary_quads(mesh);
+  g.quads = std::move(quads);
   g.quad_edges.resize(g.quads.size());
   for (int q = 0; q < static_cast<int>(g.quads.size()); ++q)
     for (int k = 0; k < 4; ++k) {
@@ -164,7 +165,7 @@ EnvelopeLayer slit_envelope(const HexMesh& mesh, const std::vector<Characteristi
   BoundaryGraph own;
   if (!checked) {
     require_closed_manifold(mesh, stage + " input");
-    own = boundary_graph(mesh);
+    own = boundary_graph(boundary_quads(mesh));
     require_paths_on_boundary(own, mesh, paths, stage + " input");
   }
   const BoundaryGraph& g = checked ? *checked : own;
@@ -286,9 +287,15 @@ struct CheckedMesh {
   BoundaryGraph graph;
 };
 
+CheckedMesh checked_mesh(const HexMesh& m) {
+  std::vector<BoundaryQuad> quads;
+  TopologyReport topology = check_topology(m, &quads);
+  return {topology, boundary_graph(std::move(quads))};
+}
+
 CheckedMesh check_step(const HexMesh& m, const std::vector<CharacteristicPath>& paths, int euler,
                        const std::string& stage) {
-  CheckedMesh checked{check_topology(m), boundary_graph(m)};
+  CheckedMesh checked = checked_mesh(m);
   const TopologyReport& r = checked.topology;
   if (!r.closed_manifold())
     throw InvariantError("after " + stage + ": the boundary is not a closed 2-manifold: " + r.describe());
@@ -431,7 +438,7 @@ EnvelopeLayer envelope_nonisomorphic(const HexMesh& mesh, const std::vector<Char
 }
 
 int path_defects(const HexMesh& mesh, const std::vector<CharacteristicPath>& paths) {
-  return path_defects_in(boundary_graph(mesh), mesh.node_count(), paths);
+  return path_defects_in(boundary_graph(boundary_quads(mesh)), mesh.node_count(), paths);
 }
 
 // ---- The stage ----------------------------------------------------------------------------------
@@ -466,7 +473,7 @@ void validate(const EnvelopeOptions& options) {
 EnvelopeResult envelope(const HexMesh& primitive, const std::vector<CharacteristicPath>& paths, const Domain* domain,
                         const EnvelopeOptions& options) {
   validate(options);
-  CheckedMesh input{check_topology(primitive), boundary_graph(primitive)};
+  CheckedMesh input = checked_mesh(primitive);
   const TopologyReport& before = input.topology;
   if (!before.closed_manifold())
     throw InvariantError("envelope input: the primitive mesh boundary is not a closed 2-manifold: " + before.describe());

@@ -37,6 +37,8 @@ struct TopologyReport {
 };
 
 TopologyReport check_topology(const HexMesh& mesh);
+// Same report, and boundary_quads(mesh) into *quads: one pass over the faces instead of two.
+TopologyReport check_topology(const HexMesh& mesh, std::vector<BoundaryQuad>* quads);
 
 // Throws InvariantError naming the stage if check_topology() finds the boundary broken.
 void require_closed_manifold(const HexMesh& mesh, const std::string& stage);
