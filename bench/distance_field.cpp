@@ -3,6 +3,9 @@
 // a plate with a hole). Prints one table; asserts nothing.
 //
 //   cmake --build build --target bench_distance_field && ./build/bench/bench_distance_field [major minor]
+//   ./build/bench/bench_distance_field --models [dir]   one row per third-party model (default
+//       HEXFORGE_SHARED_DIR/bench/models): feature counts, build time, and how often the SDF sign
+//       disagrees with the exact inside() farther than 2 voxels from the surface (expected: never).
 #include <sys/resource.h>
 
 #include <time.h>
@@ -11,6 +14,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <algorithm>
 #include <random>
 #include <string>
 #include <thread>
@@ -20,6 +25,7 @@
 #include "geometry/features.hpp"
 #include "geometry/shapes.hpp"
 #include "geometry/surface_domain.hpp"
+#include "geometry/surface_io.hpp"
 
 namespace {
 
@@ -167,9 +173,49 @@ void bench(const char* name, const hf::SurfaceMesh& s, double cell_world, double
   std::printf("  peak RSS so far: %.0f MiB\n\n", peak_rss_mb());
 }
 
+int sweep_models(const std::string& dir) {
+  namespace fsys = std::filesystem;
+  std::vector<fsys::path> files;
+  for (const auto& e : fsys::directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() != ".md") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  std::printf("%-36s %8s %7s %6s %6s %6s %8s %9s %8s\n", "model", "tris", "curves", "junct", "patch", "ends",
+              "build s", "sign bad", "samples");
+  int bad_total = 0;
+  for (const auto& f : files) {
+    hf::SurfaceMesh s;
+    try {
+      s = hf::read_surface(f.string());
+    } catch (const std::exception& e) {
+      std::printf("%-36s read failed: %s\n", f.filename().c_str(), e.what());
+      continue;
+    }
+    const double cell = bounding_box(s).diagonal() / 40.0;
+    auto t0 = Clock::now();
+    hf::FeatureReport rep;
+    hf::FeatureGraph g = hf::find_features(s, {}, &rep);
+    auto dom = hf::make_surface_domain(s, g, {cell / 4, 1.5 * cell});
+    const double t = seconds_since(t0);
+    int bad = 0, samples = 0;
+    for (const hf::Vec3& p : random_points(dom->bounds(), 2 * cell, 2000, 7)) {
+      const double d = dom->signed_distance(p);
+      if (std::abs(d) <= 2 * cell / 4) continue;
+      ++samples;
+      bad += (d < 0) != dom->inside(p);
+    }
+    bad_total += bad;
+    std::printf("%-36s %8zu %7zu %6zu %6d %6d %8.3f %9d %8d\n", f.filename().c_str(), s.triangles.size(),
+                g.curves.size(), g.junctions.size(), g.patch_count, rep.isolated_end_points, t, bad, samples);
+  }
+  std::printf("sign disagreements in total: %d\n", bad_total);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--models")
+    return sweep_models(argc > 2 ? argv[2] : std::string(HEXFORGE_SHARED_DIR) + "/bench/models");
   const int major = argc > 2 ? std::atoi(argv[1]) : 1000;
   const int minor = argc > 2 ? std::atoi(argv[2]) : 500;
   std::printf("hexforge bench: distance field and closest points (%u hardware threads)\n\n",
