@@ -10,6 +10,7 @@
 
 #include "geometry/features.hpp"
 #include "geometry/shapes.hpp"
+#include "geometry/surface_io.hpp"
 #include "src/common/errors.hpp"
 #include "support/feature_shapes.hpp"
 
@@ -352,6 +353,27 @@ TEST(Features, ProceduralShapesLibrary) {
   EXPECT_EQ(pg.patch_count, 7);
   EXPECT_EQ(rep.closed_curves, 2);
   for (const auto& cv : pg.curves) EXPECT_NE(cv.patch_left, cv.patch_right);
+}
+
+// A plus-shaped prism: 12 vertical edges, 12 top and 12 bottom edges, 12 sides and 2 caps.
+void expect_plus_prism(const SurfaceMesh& s) {
+  FeatureGraph g = find_features(s);
+  expect_consistent(s, g);
+  EXPECT_EQ(g.curves.size(), 36u);
+  EXPECT_EQ(g.junctions.size(), 24u);
+  EXPECT_EQ(g.patch_count, 14);
+  for (const auto& c : g.curves) EXPECT_NE(c.patch_left, c.patch_right);
+}
+
+TEST(Features, PlusPrismProcedural) {
+  expect_plus_prism(fs::extrusion(
+      {{1, 0}, {2, 0}, {2, 1}, {3, 1}, {3, 2}, {2, 2}, {2, 3}, {1, 3}, {1, 2}, {0, 2}, {0, 1}, {1, 1}}, 0.0, 1.0));
+}
+
+TEST(Features, PlusPrismModelFile) {
+  const std::string path = std::string(HEXFORGE_SHARED_DIR) + "/bench/models/cgal_cross.off";
+  if (!std::ifstream(path)) GTEST_SKIP() << "model not available: " << path;
+  expect_plus_prism(read_surface(path));
 }
 
 // ---- feature-file errors --------------------------------------------------------------------------
