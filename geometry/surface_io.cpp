@@ -212,6 +212,20 @@ const char* to_string(SurfaceFormat format) {
   return "?";
 }
 
+const char* to_string(PolygonTriangulation method) {
+  switch (method) {
+    case PolygonTriangulation::fan: return "fan";
+    case PolygonTriangulation::ear_clip_concave: return "ear_clip_concave";
+  }
+  return "?";
+}
+
+PolygonTriangulation parse_polygon_triangulation(std::string_view name) {
+  for (auto m : {PolygonTriangulation::fan, PolygonTriangulation::ear_clip_concave})
+    if (name == to_string(m)) return m;
+  throw OptionError("polygons", "unknown triangulation '" + std::string(name) + "'; valid names: fan, ear_clip_concave");
+}
+
 SurfaceFormat surface_format_of(const std::string& path) {
   std::string ext = lower_extension(path);
   if (ext == "stl") return SurfaceFormat::stl;
@@ -226,12 +240,14 @@ SurfaceMesh parse_surface(std::string_view bytes, SurfaceFormat format, const st
                           const ReadOptions& opts) {
   check_options(opts);
   SurfaceMesh s;
+  detail::PolygonLog polygons;
   switch (format) {
-    case SurfaceFormat::stl: s = detail::parse_stl(bytes, name); break;
-    case SurfaceFormat::obj: s = detail::parse_obj(bytes, name); break;
-    case SurfaceFormat::off: s = detail::parse_off(bytes, name); break;
-    case SurfaceFormat::ply: s = detail::parse_ply(bytes, name); break;
+    case SurfaceFormat::stl: s = detail::parse_stl(bytes, name, polygons); break;
+    case SurfaceFormat::obj: s = detail::parse_obj(bytes, name, polygons); break;
+    case SurfaceFormat::off: s = detail::parse_off(bytes, name, polygons); break;
+    case SurfaceFormat::ply: s = detail::parse_ply(bytes, name, polygons); break;
   }
+  if (opts.polygons == PolygonTriangulation::ear_clip_concave) detail::retriangulate_concave(s, polygons);
   s.source = name;
   if (opts.weld_tolerance_world > 0) weld_vertices(s, opts.weld_tolerance_world);
   return s;

@@ -1,7 +1,8 @@
 #pragma once
 // Reading and writing triangle surfaces: STL (ASCII and binary), Wavefront OBJ, OFF, PLY.
-// Polygons are fan-triangulated; the result keeps the file's vertex order (after welding) and
-// face order, so triangle ids in a check report point back into the file.
+// A polygon of n corners becomes n - 2 triangles in place of the face (see PolygonTriangulation).
+// The result keeps the file's vertex order (after welding) and face order, so triangle ids in a
+// check report point back into the file.
 //
 // Errors: every malformed input (unreadable, truncated, garbage, unknown extension, index out of
 // range) throws hf::InputError naming the file, what is wrong and where ("line N",
@@ -22,11 +23,23 @@ const char* to_string(SurfaceFormat format);
 // valid extensions.
 SurfaceFormat surface_format_of(const std::string& path);
 
+// How faces with more than three corners become triangles.
+enum class PolygonTriangulation {
+  fan,               // a fan from the first corner, always (folds over itself on concave faces)
+  ear_clip_concave,  // a fan when the face is convex in its plane, ear clipping when it is not
+};
+// "fan", "ear_clip_concave".
+const char* to_string(PolygonTriangulation method);
+// Inverse of to_string. Throws OptionError listing the valid names.
+PolygonTriangulation parse_polygon_triangulation(std::string_view name);
+
 struct ReadOptions {
   // Merge vertices within this distance (world units) of an earlier kept vertex, in every format.
   // 0 merges nothing, except that STL always merges bit-identical coordinates (it has no shared
   // vertices). Must be finite and >= 0.
   double weld_tolerance_world = 0.0;
+  // Triangulation of polygon faces (OBJ, OFF, PLY, and ASCII STL loops of more than 3 vertices).
+  PolygonTriangulation polygons = PolygonTriangulation::ear_clip_concave;
 };
 
 // Reads a surface file, the format chosen by extension. Sets SurfaceMesh::source to `path`.

@@ -224,10 +224,25 @@ inline void fan_triangulate(const int* ids, std::size_t n, std::vector<Triangle>
   for (std::size_t k = 1; k + 1 < n; ++k) out.push_back({ids[0], ids[k], ids[k + 1]});
 }
 
+// Polygons with more than three corners, as fanned while reading: the first triangle of each fan
+// and its corner ids (corners[start[k] .. start[k + 1])).
+struct PolygonLog {
+  std::vector<int> first_triangle;
+  std::vector<int> start;
+  std::vector<int> corners;
+};
+
+// Appends a face: a triangle as is, a larger polygon fanned and logged.
+void add_polygon(const int* ids, std::size_t n, std::vector<Triangle>& tris, PolygonLog& log);
+
+// Once every vertex is known and every id checked: replaces the fan of each logged polygon that is
+// not convex in its plane by an ear-clipping triangulation (same count, same orientation).
+void retriangulate_concave(SurfaceMesh& s, const PolygonLog& log);
+
 // Per-format parsers over bytes already in memory. `name` is the file name used in errors.
-SurfaceMesh parse_stl(std::string_view bytes, const std::string& name);
-SurfaceMesh parse_obj(std::string_view bytes, const std::string& name);
-SurfaceMesh parse_off(std::string_view bytes, const std::string& name);
-SurfaceMesh parse_ply(std::string_view bytes, const std::string& name);
+SurfaceMesh parse_stl(std::string_view bytes, const std::string& name, PolygonLog& polygons);
+SurfaceMesh parse_obj(std::string_view bytes, const std::string& name, PolygonLog& polygons);
+SurfaceMesh parse_off(std::string_view bytes, const std::string& name, PolygonLog& polygons);
+SurfaceMesh parse_ply(std::string_view bytes, const std::string& name, PolygonLog& polygons);
 
 }  // namespace hf::detail

@@ -23,7 +23,7 @@ bool ignored_statement(std::string_view k) {
 
 }  // namespace
 
-SurfaceMesh parse_obj(std::string_view bytes, const std::string& name) {
+SurfaceMesh parse_obj(std::string_view bytes, const std::string& name, PolygonLog& polygons) {
   SurfaceMesh s;
   LineScanner sc(bytes, name, /*hash_comments=*/true);
   std::vector<int> poly;
@@ -67,7 +67,7 @@ SurfaceMesh parse_obj(std::string_view bytes, const std::string& name) {
       if (poly.size() < 3)
         fail(name, "face " + std::to_string(face_no) + " has " + std::to_string(poly.size()) + " vertices (need 3)",
              sc.where());
-      fan_triangulate(poly.data(), poly.size(), s.triangles);
+      add_polygon(poly.data(), poly.size(), s.triangles, polygons);
       ++face_no;
     } else if (!ignored_statement(key)) {
       fail(name, "unknown OBJ statement '" + std::string(key.substr(0, 40)) + "'", sc.where(),

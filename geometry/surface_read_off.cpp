@@ -20,7 +20,7 @@ bool is_off_keyword(std::string_view t) {
 
 }  // namespace
 
-SurfaceMesh parse_off(std::string_view bytes, const std::string& name) {
+SurfaceMesh parse_off(std::string_view bytes, const std::string& name, PolygonLog& polygons) {
   SurfaceMesh s;
   LineScanner sc(bytes, name, /*hash_comments=*/true);
   auto next_content_line = [&](const char* what) {
@@ -89,7 +89,7 @@ SurfaceMesh parse_off(std::string_view bytes, const std::string& name) {
              sc.where());
       poly.push_back(static_cast<int>(id));
     }
-    fan_triangulate(poly.data(), poly.size(), s.triangles);  // trailing colour columns are ignored
+    add_polygon(poly.data(), poly.size(), s.triangles, polygons);  // trailing colour columns are ignored
   }
   return s;
 }

@@ -199,7 +199,7 @@ class BinaryBody {
 
 }  // namespace
 
-SurfaceMesh parse_ply(std::string_view b, const std::string& name) {
+SurfaceMesh parse_ply(std::string_view b, const std::string& name, PolygonLog& polygons) {
   Header h = parse_header(b, name);
   SurfaceMesh s;
   // A record takes at least one byte (binary) or two (ascii): larger counts cannot be real.
@@ -242,7 +242,7 @@ SurfaceMesh parse_ply(std::string_view b, const std::string& name) {
   auto add_face = [&](long long f) {
     if (poly.size() < 3)
       fail(name, "face with " + std::to_string(poly.size()) + " vertices (need 3)", "face " + std::to_string(f));
-    fan_triangulate(poly.data(), poly.size(), s.triangles);
+    add_polygon(poly.data(), poly.size(), s.triangles, polygons);
   };
   auto take_index = [&](double v, long long f) {
     if (v < 0 || v > std::numeric_limits<int>::max())

@@ -113,7 +113,7 @@ class Tokens {
   std::size_t line_ = 1;
 };
 
-SurfaceMesh parse_ascii(std::string_view b, const std::string& name) {
+SurfaceMesh parse_ascii(std::string_view b, const std::string& name, PolygonLog& polygons) {
   SurfaceMesh s;
   ExactWelder welder(b.size() / 120 + 16);
   Tokens tk(b, name);
@@ -150,7 +150,7 @@ SurfaceMesh parse_ascii(std::string_view b, const std::string& name) {
       }
       if (loop.size() < 3)
         fail(name, "facet loop with " + std::to_string(loop.size()) + " vertices (need 3)", at_line(loop_line));
-      fan_triangulate(loop.data(), loop.size(), s.triangles);
+      add_polygon(loop.data(), loop.size(), s.triangles, polygons);
       tk.expect("endfacet");
     }
     t = tk.next();
@@ -164,7 +164,7 @@ SurfaceMesh parse_ascii(std::string_view b, const std::string& name) {
 
 }  // namespace
 
-SurfaceMesh parse_stl(std::string_view b, const std::string& name) {
+SurfaceMesh parse_stl(std::string_view b, const std::string& name, PolygonLog& polygons) {
   const bool solid = starts_with_solid(b);
   if (b.size() >= 84) {
     std::uint32_t n32;
@@ -182,7 +182,7 @@ SurfaceMesh parse_stl(std::string_view b, const std::string& name) {
     fail(name, "file too short for a binary STL (" + std::to_string(b.size()) + " bytes, the header alone is 84)",
          at_byte(b.size()), "the file is truncated or empty");
   }
-  return parse_ascii(b, name);
+  return parse_ascii(b, name, polygons);
 }
 
 }  // namespace hf::detail

@@ -576,11 +576,15 @@ TEST(SurfaceModels, RejectedModelsReportTheManifestDefects) {
   if (!fs::exists(models_dir() + "/MANIFEST.md")) GTEST_SKIP() << "no " << models_dir();
   const auto rows = manifest_rows("Rejected");
   ASSERT_GE(rows.size(), 35u);
+  // The manifest counted after fan triangulation of polygon faces (its "#tris" column): read the
+  // same way, so that fan artefacts it lists (eng_crankshaft's non-manifold edge) are there too.
+  ReadOptions as_manifest;
+  as_manifest.polygons = PolygonTriangulation::fan;
   auto t0 = std::chrono::steady_clock::now();
   for (const auto& [file, reason] : rows) {
     SCOPED_TRACE(file + ": " + reason);
     const std::string path = models_dir() + "/rejected/" + file;
-    SurfaceMesh s = read_surface(path);
+    SurfaceMesh s = read_surface(path, as_manifest);
     // The faces of a 20^3 hex grid give ~10M touching box pairs (seconds of exact coplanar
     // predicates); its manifest reason names no self-intersection, so that test is skipped there.
     CheckOptions opts;
@@ -598,7 +602,7 @@ TEST(SurfaceModels, RejectedModelsReportTheManifestDefects) {
       int boundary = -1, nonmanifold = -1;
       std::sscanf(reason.c_str() + at, "after welding coincident verts: %d boundary / %d non-manifold", &boundary,
                   &nonmanifold);
-      ReadOptions weld;
+      ReadOptions weld = as_manifest;
       weld.weld_tolerance_world = 1e-7 * bounding_box(s).diagonal();
       SurfaceMesh w = read_surface(path, weld);
       CheckOptions topo_only;

@@ -204,6 +204,38 @@ TEST(OffReader, CommentsCountsOnHeaderLineColoursAndPolygons) {
   EXPECT_EQ(s.triangles[2], (Triangle{0, 1, 4}));
 }
 
+TEST(PolygonFaces, ConcavePolygonIsEarClippedNotFolded) {
+  // An L-shaped hexagon starting at a corner that cannot see the whole outline: a fan from it
+  // would fold a triangle back over the others.
+  const std::string text = "OFF\n6 1 0\n2 1 0\n1 1 0\n1 2 0\n0 2 0\n0 0 0\n2 0 0\n6 0 1 2 3 4 5\n";
+  SurfaceMesh s = parse_surface(text, SurfaceFormat::off, "l.off");
+  ASSERT_EQ(s.triangles.size(), 4u);
+  double signed_area = 0, total_area = 0;
+  for (const auto& t : s.triangles) {
+    const Vec3 n = (s.vertices[t[1]] - s.vertices[t[0]]).cross(s.vertices[t[2]] - s.vertices[t[0]]);
+    EXPECT_GT(n.z(), 0.0);  // every triangle keeps the polygon's orientation
+    signed_area += 0.5 * n.z();
+    total_area += 0.5 * n.norm();
+  }
+  EXPECT_DOUBLE_EQ(signed_area, 3.0);
+  EXPECT_DOUBLE_EQ(total_area, 3.0);
+  // The same outline in OBJ (any format logs its polygons).
+  SurfaceMesh o = parse_surface("v 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\nv 0 0 0\nv 2 0 0\nf 1 2 3 4 5 6\n", SurfaceFormat::obj, "l.obj");
+  EXPECT_EQ(o.triangles, s.triangles);
+  // On request, the plain fan (what most tools do), folded triangle and all.
+  ReadOptions fan;
+  fan.polygons = PolygonTriangulation::fan;
+  SurfaceMesh f = parse_surface(text, SurfaceFormat::off, "l.off", fan);
+  EXPECT_EQ(f.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}}));
+  EXPECT_EQ(parse_polygon_triangulation("fan"), PolygonTriangulation::fan);
+  EXPECT_EQ(parse_polygon_triangulation(to_string(PolygonTriangulation::ear_clip_concave)),
+            PolygonTriangulation::ear_clip_concave);
+  EXPECT_THROW(parse_polygon_triangulation("earcut"), OptionError);
+  // Convex polygons keep the fan from their first corner.
+  SurfaceMesh c = parse_surface("OFF\n5 1 0\n0 0 0\n2 0 0\n3 1 0\n1 2 0\n-1 1 0\n5 0 1 2 3 4\n", SurfaceFormat::off, "c.off");
+  EXPECT_EQ(c.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}}));
+}
+
 TEST(OffReader, HeaderQuirks) {
   // Counts on the next line without the edge count; NOFF normals; no header keyword at all.
   SurfaceMesh a = parse_surface("OFF\n3 1\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", SurfaceFormat::off, "a.off");
