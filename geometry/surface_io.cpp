@@ -1,6 +1,9 @@
 // Format dispatch, whole-file reading, atomic writing and vertex welding.
 #include "geometry/surface_io.hpp"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -28,28 +31,59 @@ std::string lower_extension(const std::string& path) {
   return ext;
 }
 
-std::string read_whole_file(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw InputError(path, std::string("cannot open for reading: ") + std::strerror(errno), {},
-                           "check the path and the file's permissions");
-  std::string bytes;
-  if (std::fseek(f, 0, SEEK_END) == 0) {
-    long size = std::ftell(f);
-    std::fseek(f, 0, SEEK_SET);
-    if (size > 0) {
-      bytes.resize(static_cast<std::size_t>(size));
-      bytes.resize(std::fread(bytes.data(), 1, bytes.size(), f));
+// The file's bytes: a read-only memory map for regular files (no zero-fill, no copy), a plain
+// read for anything else (pipes, empty files).
+class FileBytes {
+ public:
+  explicit FileBytes(const std::string& path) {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0)
+      throw InputError(path, std::string("cannot open for reading: ") + std::strerror(errno), {},
+                       "check the path and the file's permissions");
+    struct stat st {};
+    if (::fstat(fd_, &st) == 0 && S_ISDIR(st.st_mode)) {
+      ::close(fd_);
+      throw InputError(path, "is a directory, not a surface file");
+    }
+    if (::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      void* p = ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd_, 0);
+      if (p != MAP_FAILED) {
+        map_ = p;
+        size_ = static_cast<std::size_t>(st.st_size);
+        ::madvise(p, size_, MADV_SEQUENTIAL);
+        return;
+      }
+    }
+    char buf[1 << 16];
+    for (;;) {
+      ssize_t n = ::read(fd_, buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        int err = errno;
+        ::close(fd_);
+        throw InputError(path, std::string("read failed: ") + std::strerror(err), detail::at_byte(copy_.size()));
+      }
+      if (n == 0) break;
+      copy_.append(buf, static_cast<std::size_t>(n));
     }
   }
-  // Pipes and files that grew: read whatever remains.
-  char buf[1 << 16];
-  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) bytes.append(buf, n);
-  bool bad = std::ferror(f) != 0;
-  int err = errno;
-  std::fclose(f);
-  if (bad) throw InputError(path, std::string("read failed: ") + std::strerror(err), detail::at_byte(bytes.size()));
-  return bytes;
-}
+  ~FileBytes() {
+    if (map_) ::munmap(map_, size_);
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+
+  std::string_view bytes() const {
+    return map_ ? std::string_view(static_cast<const char*>(map_), size_) : std::string_view(copy_);
+  }
+
+ private:
+  int fd_ = -1;
+  void* map_ = nullptr;
+  std::size_t size_ = 0;
+  std::string copy_;
+};
 
 // Numbers printed in their shortest form that reads back to the same double.
 void append_number(std::string& out, double v) {
@@ -256,8 +290,8 @@ SurfaceMesh parse_surface(std::string_view bytes, SurfaceFormat format, const st
 SurfaceMesh read_surface(const std::string& path, const ReadOptions& opts) {
   check_options(opts);
   SurfaceFormat format = surface_format_of(path);
-  std::string bytes = read_whole_file(path);
-  return parse_surface(bytes, format, path, opts);
+  FileBytes file(path);
+  return parse_surface(file.bytes(), format, path, opts);
 }
 
 void write_surface(const std::string& path, const SurfaceMesh& surface) {

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "geometry/surface_mesh.hpp"
@@ -148,24 +149,28 @@ class LineScanner {
 };
 
 // Merges vertices with bit-identical coordinates (after -0 -> +0), in first-seen order.
-// Open addressing: STL's 3 corners per triangle make a node-based map the bottleneck.
-class ExactWelder {
+// Open addressing: STL's 3 corners per triangle make a node-based map the bottleneck. Real is
+// float for binary STL (half the key bytes, so fewer cache misses) and double otherwise.
+template <class Real>
+class ExactWelderT {
+  using Bits = std::conditional_t<sizeof(Real) == 4, std::uint32_t, std::uint64_t>;
+
  public:
-  explicit ExactWelder(std::size_t expected_points) {
+  explicit ExactWelderT(std::size_t expected_points) {
     std::size_t cap = 16;
     while (cap < 2 * expected_points) cap <<= 1;
     slots_.assign(cap, -1);
     points_.reserve(expected_points);
   }
 
-  int add(double x, double y, double z) {
-    if (x == 0) x = 0;  // folds -0.0 into +0.0
+  int add(Real x, Real y, Real z) {
+    if (x == 0) x = 0;  // folds -0 into +0
     if (y == 0) y = 0;
     if (z == 0) z = 0;
-    std::uint64_t bx, by, bz;
-    std::memcpy(&bx, &x, 8);
-    std::memcpy(&by, &y, 8);
-    std::memcpy(&bz, &z, 8);
+    Bits bx, by, bz;
+    std::memcpy(&bx, &x, sizeof(Real));
+    std::memcpy(&by, &y, sizeof(Real));
+    std::memcpy(&bz, &z, sizeof(Real));
     std::size_t mask = slots_.size() - 1;
     for (std::size_t i = hash3(bx, by, bz) & mask;; i = (i + 1) & mask) {
       int id = slots_[i];
@@ -185,8 +190,8 @@ class ExactWelder {
     std::vector<Vec3> out;
     out.reserve(points_.size());
     for (const auto& p : points_) {
-      double c[3];
-      std::memcpy(c, p.data(), 24);
+      Real c[3];
+      std::memcpy(c, p.data(), sizeof c);
       out.emplace_back(c[0], c[1], c[2]);
     }
     return out;
@@ -216,8 +221,9 @@ class ExactWelder {
   }
 
   std::vector<int> slots_;
-  std::vector<std::array<std::uint64_t, 3>> points_;
+  std::vector<std::array<Bits, 3>> points_;
 };
+using ExactWelder = ExactWelderT<double>;
 
 // Appends the fan triangulation of a polygon (corner ids already resolved) to `out`.
 inline void fan_triangulate(const int* ids, std::size_t n, std::vector<Triangle>& out) {

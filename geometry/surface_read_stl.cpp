@@ -38,7 +38,7 @@ float read_f32(const char* p) {
 SurfaceMesh parse_binary(std::string_view b, std::uint64_t n) {
   SurfaceMesh s;
   s.triangles.resize(static_cast<std::size_t>(n));
-  ExactWelder welder(static_cast<std::size_t>(n / 2 + 16));
+  ExactWelderT<float> welder(static_cast<std::size_t>(n / 2 + 16));
   const char* p = b.data() + 84;
   for (std::uint64_t i = 0; i < n; ++i, p += 50) {
     Triangle& t = s.triangles[static_cast<std::size_t>(i)];

@@ -413,8 +413,14 @@ TEST(SurfaceWriter, FailuresAreIoErrorsAndLeaveNoFile) {
   EXPECT_FALSE(fs::exists(dir.file("bad.obj")));
 }
 
-TEST(SurfaceReader, MissingFileIsAnInputErrorNamingIt) {
+TEST(SurfaceReader, MissingFileOrDirectoryIsAnInputErrorNamingIt) {
   expect_input_error([] { read_surface("/nonexistent/dir/part.stl"); }, {"/nonexistent/dir/part.stl", "cannot open"});
+  TempDir dir;
+  fs::create_directories(dir.file("folder.stl"));
+  expect_input_error([&] { read_surface(dir.file("folder.stl")); }, {"folder.stl", "directory"});
+  write_bytes(dir.file("empty.obj"), "");
+  EXPECT_TRUE(read_surface(dir.file("empty.obj")).triangles.empty());  // an empty OBJ is a valid, empty surface
+  expect_input_error([&] { write_bytes(dir.file("empty.stl"), ""); read_surface(dir.file("empty.stl")); }, {"too short"});
 }
 
 TEST(Welding, ToleranceMergesNearbyVerticesInEveryFormat) {
