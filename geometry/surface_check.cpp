@@ -329,7 +329,11 @@ class DefectBuilder {
   }
   void add(std::vector<int> tris, int vertex, const Vec3& point) {
     ++d_.count;
-    if (static_cast<int>(d_.places.size()) < max_) d_.places.push_back({std::move(tris), vertex, point});
+    if (static_cast<int>(d_.places.size()) < max_) d_.places.push_back({std::move(tris), vertex, {-1, -1}, point});
+  }
+  void add_edge(std::vector<int> tris, int lo, int hi, const Vec3& point) {
+    ++d_.count;
+    if (static_cast<int>(d_.places.size()) < max_) d_.places.push_back({std::move(tris), -1, {lo, hi}, point});
   }
   void add_count(std::size_t n) { d_.count += n; }
   bool full() const { return static_cast<int>(d_.places.size()) >= max_; }
@@ -351,6 +355,7 @@ std::string fmt_point(const Vec3& p) {
 std::string describe_place(const DefectPlace& p) {
   std::string s;
   if (p.vertex >= 0) s += "vertex " + std::to_string(p.vertex);
+  if (p.edge[0] >= 0) s += "edge " + std::to_string(p.edge[0]) + "-" + std::to_string(p.edge[1]);
   if (!p.triangles.empty()) {
     if (!s.empty()) s += ", ";
     s += p.triangles.size() == 1 ? "triangle " : "triangles ";
@@ -573,12 +578,12 @@ SurfaceReport check_surface(SurfaceMesh& s, const CheckOptions& opts) {
       return t;
     };
     const Vec3 mid = 0.5 * (s.vertices[static_cast<std::size_t>(lo)] + s.vertices[static_cast<std::size_t>(hi)]);
-    if (n == 1) open.add(tris(), -1, mid);
-    if (n > 2) nme.add(tris(), -1, mid);
+    if (n == 1) open.add_edge(tris(), lo, hi, mid);
+    if (n > 2) nme.add_edge(tris(), lo, hi, mid);
     int up = 0, down = 0;
     for (const HalfEdge* h = b; h != e; ++h) (h->upward ? up : down) += 1;
     const int repeated = (up > 1) + (down > 1);
-    for (int k = 0; k < repeated; ++k) orient.add(tris(), -1, mid);
+    for (int k = 0; k < repeated; ++k) orient.add_edge(tris(), lo, hi, mid);
     const Triangle& t0 = s.triangles[static_cast<std::size_t>(b->tri)];
     for (const HalfEdge* h = b + 1; h != e; ++h) {
       const Triangle& th = s.triangles[static_cast<std::size_t>(h->tri)];

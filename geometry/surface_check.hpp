@@ -53,16 +53,19 @@ Severity severity_of(DefectKind kind);
 
 // One place where a defect occurs.
 struct DefectPlace {
-  std::vector<int> triangles;  // triangle ids involved (one, a pair, or all triangles at an edge)
-  int vertex = -1;             // vertex id, for vertex defects; -1 otherwise
-  Vec3 point = Vec3::Zero();   // the vertex, the edge midpoint or the first triangle's centroid
+  std::vector<int> triangles;     // triangle ids involved (one, a pair, or all triangles at an edge)
+  int vertex = -1;                // vertex id, for vertex defects; -1 otherwise
+  std::array<int, 2> edge{-1, -1};  // vertex ids (lower first), for edge defects; -1 otherwise
+  Vec3 point = Vec3::Zero();      // the vertex, the edge midpoint or the first triangle's centroid
 };
 
 struct SurfaceDefect {
   DefectKind kind = DefectKind::empty_mesh;
   Severity severity = Severity::error;
   std::size_t count = 0;             // how many (edges, vertices, triangles, pairs or shells)
-  std::vector<DefectPlace> places;   // the first CheckOptions::max_places, in id order
+  // The first CheckOptions::max_places, ordered by triangle id (triangle and pair defects), lower
+  // vertex id (edge defects) or vertex id (vertex defects).
+  std::vector<DefectPlace> places;
 };
 
 struct ShellTopology {

@@ -142,6 +142,9 @@ TEST(SurfaceCheck, TwoCubesSharingAnEdge) {
   EXPECT_EQ(d->count, 1u);
   EXPECT_EQ(d->places[0].triangles.size(), 4u);
   EXPECT_EQ(d->places[0].point, Vec3(1, 1, 0.5));
+  const int a = vertex_at(s, Vec3(1, 1, 0)), b = vertex_at(s, Vec3(1, 1, 1));
+  EXPECT_EQ(d->places[0].edge, (std::array<int, 2>{std::min(a, b), std::max(a, b)}));
+  EXPECT_EQ(d->places[0].vertex, -1);
   // Each cube traverses the edge once each way: both directed half-edges are repeated.
   EXPECT_EQ(r.count(DefectKind::inconsistent_orientation), 2u);
   EXPECT_EQ(r.topology.shells.size(), 1u);  // edge-connected
@@ -447,6 +450,7 @@ TEST(SurfaceCheck, RequireValidSurfaceNamesFileKindCountAndPlaces) {
     EXPECT_EQ(e.file(), "part.stl");
     EXPECT_NE(e.defect().find("open_boundary_edges: 3"), std::string::npos) << e.what();
     EXPECT_NE(e.where().find("triangle"), std::string::npos) << e.what();
+    EXPECT_NE(e.where().find("edge "), std::string::npos) << e.what();
     EXPECT_NE(e.hint().find("weld_tolerance_world"), std::string::npos) << e.what();
   }
   const std::string text = r.text();
