@@ -52,6 +52,8 @@ void expect_consistent(const Case& c) {
       edges.insert({std::min(a, b), std::max(a, b)});
       boundary.insert(a);
     }
+  EXPECT_EQ(c.nodes.report.boundary_quads, static_cast<int>(boundary_quads(m).size()));
+  EXPECT_EQ(c.nodes.report.boundary_nodes, static_cast<int>(boundary.size()));
   ASSERT_EQ(c.nodes.paths.size(), g.curves.size());
   ASSERT_EQ(c.nodes.junction_nodes.size(), g.junctions.size());
   std::set<int> junction_nodes(c.nodes.junction_nodes.begin(), c.nodes.junction_nodes.end());
