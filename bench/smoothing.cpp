@@ -4,6 +4,9 @@
 //
 //   bench_smoothing                       default preset at ~10k and ~100k hexes, every preset at ~100k
 //   bench_smoothing --sizes 10000,1000000 --presets default,local [--verbose] [--threads 2]
+//   overrides for studies: --xi0 X, --eps E (untangle epsilon), --jitter J (cells), --free-layers K,
+//   --ftol F (function tolerance), --growth G (xi factor), --cg N (CGNR iterations per step),
+//   --summaries (print Ceres' full report of every minimisation)
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -46,23 +49,42 @@ double rss_mb_now() {
   return resident * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
-void run_case(const std::string& preset, long target_hexes, int threads, bool verbose) {
+struct Overrides {
+  double xi0 = 0.0, eps = 0.0, jitter = 0.1, ftol = 0.0, growth = 0.0;
+  int free_layers = -100, threads = 1, cg = 0;
+  bool summaries = false;
+};
+
+void run_case(const std::string& preset, long target_hexes, const Overrides& ov, bool verbose) {
   const int n = block_size_for(target_hexes);
   hf::HexMesh mesh = hf::test::pillowed_block(n);
-  hf::test::jitter_nodes(mesh, 0.1);
+  hf::test::jitter_nodes(mesh, ov.jitter);
   const auto box = hf::test::pillowed_block_domain(n);
   hf::SmoothingOptions options = hf::smoothing_preset(preset);
-  options.num_threads = threads;
+  options.num_threads = ov.threads;
+  if (ov.xi0 > 0) options.penalty_xi0 = ov.xi0;
+  if (ov.eps > 0) options.untangle_epsilon_relative = ov.eps;
+  if (ov.free_layers != -100) options.free_layers = ov.free_layers;
+  if (ov.ftol > 0) options.function_tolerance = ov.ftol;
+  if (ov.growth > 0) options.penalty_growth = ov.growth;
+  if (ov.cg > 0) options.max_linear_iterations = ov.cg;
+  options.keep_solver_summaries = ov.summaries;
   const double rss_before = rss_mb_now();
+  rusage before{};
+  getrusage(RUSAGE_SELF, &before);
   const auto t0 = std::chrono::steady_clock::now();
   const hf::SmoothingReport r = hf::smooth_mesh(mesh, box, options);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   const double peak_mb = usage.ru_maxrss / 1024.0;
+  auto cpu = [](const rusage& u) {
+    return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
+  const double cpu_seconds = cpu(usage) - cpu(before);
   const int hexes = mesh.hex_count();
-  std::printf("%-12s %8d %8d %5zu %8.2f %9.1f %9.1f %8.2f %5s %7.3f %7.3f %9.2e %6d\n", preset.c_str(), hexes,
-              r.free_nodes, r.steps.size(), seconds, peak_mb, peak_mb - rss_before,
+  std::printf("%-12s %8d %8d %5zu %8.2f %8.2f %9.1f %9.1f %8.2f %5s %7.3f %7.3f %9.2e %6d\n", preset.c_str(),
+              hexes, r.free_nodes, r.steps.size(), seconds, cpu_seconds, peak_mb, peak_mb - rss_before,
               peak_mb * 1024.0 / hexes, r.converged ? "yes" : "no", r.min_scaled_jacobian, r.mean_scaled_jacobian,
               r.max_violation_relative, r.initial_inverted_hexes);
   if (verbose) {
@@ -72,7 +94,9 @@ void run_case(const std::string& preset, long target_hexes, int threads, bool ve
                   s.step, s.xi, s.objective_kind.c_str(), s.iterations, s.untangle_rounds, s.time_seconds,
                   s.max_violation_relative, s.mean_violation_relative, s.min_scaled_jacobian, s.mean_scaled_jacobian,
                   s.inverted_hexes, s.objective, s.termination.c_str());
-    std::printf("    %s; snapped %d\n", r.reason.c_str(), r.snapped_nodes);
+    for (const auto& s : r.steps)
+      for (const auto& text : s.solver_summaries) std::printf("%s\n", text.c_str());
+    std::printf("    %s; snapped %d; residual blocks %d\n", r.reason.c_str(), r.snapped_nodes, r.residual_blocks);
   }
   std::fflush(stdout);
 }
@@ -84,16 +108,25 @@ int main(int argc, char** argv) {
   std::vector<std::string> presets;
   std::vector<long> sizes;
   bool verbose = false;
-  int threads = 1;
+  Overrides ov;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--verbose") verbose = true;
     else if (a == "--sizes" && i + 1 < argc)
       for (const auto& s : split(argv[++i])) sizes.push_back(std::atol(s.c_str()));
     else if (a == "--presets" && i + 1 < argc) presets = split(argv[++i]);
-    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (a == "--threads" && i + 1 < argc) ov.threads = std::atoi(argv[++i]);
+    else if (a == "--xi0" && i + 1 < argc) ov.xi0 = std::atof(argv[++i]);
+    else if (a == "--eps" && i + 1 < argc) ov.eps = std::atof(argv[++i]);
+    else if (a == "--jitter" && i + 1 < argc) ov.jitter = std::atof(argv[++i]);
+    else if (a == "--ftol" && i + 1 < argc) ov.ftol = std::atof(argv[++i]);
+    else if (a == "--growth" && i + 1 < argc) ov.growth = std::atof(argv[++i]);
+    else if (a == "--cg" && i + 1 < argc) ov.cg = std::atoi(argv[++i]);
+    else if (a == "--summaries") ov.summaries = true;
+    else if (a == "--free-layers" && i + 1 < argc) ov.free_layers = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--sizes N,N] [--presets a,b] [--threads T] [--verbose]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--sizes N,N] [--presets a,b] [--threads T] [--xi0 X] [--eps E] [--jitter J]"
+                   " [--free-layers K] [--ftol F] [--growth G] [--cg N] [--summaries] [--verbose]\n", argv[0]);
       return 2;
     }
   }
@@ -108,14 +141,14 @@ int main(int argc, char** argv) {
     for (long s : sizes)
       for (const auto& p : presets) cases.emplace_back(p, s);
   }
-  std::printf("%-12s %8s %8s %5s %8s %9s %9s %8s %5s %7s %7s %9s %6s\n", "preset", "hexes", "free", "steps", "time_s",
-              "peak_MB", "delta_MB", "KB/hex", "conv", "minSJ", "meanSJ", "viol_max", "inv0");
+  std::printf("%-12s %8s %8s %5s %8s %8s %9s %9s %8s %5s %7s %7s %9s %6s\n", "preset", "hexes", "free", "steps",
+              "time_s", "cpu_s", "peak_MB", "delta_MB", "KB/hex", "conv", "minSJ", "meanSJ", "viol_max", "inv0");
   std::fflush(stdout);
   for (const auto& [preset, size] : cases) {
     const pid_t pid = fork();
     if (pid == 0) {
       try {
-        run_case(preset, size, threads, verbose);
+        run_case(preset, size, ov, verbose);
       } catch (const std::exception& e) {
         std::printf("%-12s failed: %s\n", preset.c_str(), e.what());
       }

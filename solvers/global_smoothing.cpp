@@ -32,6 +32,38 @@ class PenaltyCost final : public ceres::SizedCostFunction<3, 3> {
 
 // Reports progress and, while untangling, stops as soon as every corner Jacobian is positive: from
 // there the pure metric takes over (the regularised one is only a way out of the tangle).
+// The corner blocks with hand-written Jacobians (see oddy_residual.hpp); row-major R x 3 each.
+void scatter(const EdgeDerivatives* d, int rows, double** jacobians) {
+  for (int slot = 0; slot < 4; ++slot)
+    if (jacobians[slot])
+      for (int m = 0; m < rows; ++m)
+        for (int j = 0; j < 3; ++j) jacobians[slot][3 * m + j] = node_derivative(d, m, slot, j);
+}
+
+class OddyCornerCost final : public ceres::SizedCostFunction<kOddyResiduals, 3, 3, 3, 3> {
+ public:
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    EdgeDerivatives d[kOddyResiduals];
+    if (!oddy_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], r, jacobians ? d : nullptr)) return false;
+    if (jacobians) scatter(d, kOddyResiduals, jacobians);
+    return true;
+  }
+};
+
+class UntangleCornerCost final : public ceres::SizedCostFunction<kUntangleResiduals, 3, 3, 3, 3> {
+ public:
+  explicit UntangleCornerCost(const double* delta) : delta_(delta) {}
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    EdgeDerivatives d[kUntangleResiduals];
+    untangle_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], *delta_, r, jacobians ? d : nullptr);
+    if (jacobians) scatter(d, kUntangleResiduals, jacobians);
+    return true;
+  }
+
+ private:
+  const double* delta_;
+};
+
 class IterationWatch final : public ceres::IterationCallback {
  public:
   IterationWatch(std::function<void(int)> fn, const HexMesh* untangling_mesh, const Setup& setup)
@@ -64,14 +96,12 @@ class GlobalSolver final : public StepSolver {
                std::function<void(int)> on_iteration)
       : mesh_(mesh), setup_(setup), options_(options), progress_(std::move(on_iteration)) {
     if (options.objective == SmoothingObjective::Oddy)
-      pure_cost_ = std::make_unique<ceres::AutoDiffCostFunction<OddyCornerFunctor, kOddyResiduals, 3, 3, 3, 3>>(
-          new OddyCornerFunctor{});
+      pure_cost_ = std::make_unique<OddyCornerCost>();
     else
       pure_cost_ =
           std::make_unique<ceres::AutoDiffCostFunction<ConditionCornerFunctor, kConditionResiduals, 3, 3, 3, 3>>(
               new ConditionCornerFunctor{});
-    untangle_cost_ = std::make_unique<ceres::AutoDiffCostFunction<UntangleCornerFunctor, kUntangleResiduals, 3, 3, 3, 3>>(
-        new UntangleCornerFunctor{&delta_});
+    untangle_cost_ = std::make_unique<UntangleCornerCost>(&delta_);
     const double fd_step = 1e-6 * setup.edge_length;
     for (int v : setup.constrained_nodes)
       penalties_.push_back(std::make_unique<PenaltyCost>(domain, mesh.constraints[v], &weight_, fd_step));
@@ -111,6 +141,7 @@ class GlobalSolver final : public StepSolver {
     if (options_.linear_solver == SmoothingLinearSolver::Cgnr) {
       o.linear_solver_type = ceres::CGNR;
       o.preconditioner_type = ceres::JACOBI;
+      o.max_linear_solver_iterations = options_.max_linear_iterations;
     } else {
       o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
       o.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
@@ -129,6 +160,7 @@ class GlobalSolver final : public StepSolver {
     SolveOutcome out;
     out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
     out.termination = ceres::TerminationTypeToString(summary.termination_type);
+    if (options_.keep_solver_summaries) out.summary = summary.FullReport();
     return out;
   }
 

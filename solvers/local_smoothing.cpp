@@ -63,6 +63,19 @@ struct LocalFunction {
     bool ok = true;
     if (!jacobian) {
       for (int c = 0; c < corner_count && ok; ++c) ok = corner_residual(corners[c], x, residuals + c * rpc);
+    } else if (delta > 0.0 || options->objective == SmoothingObjective::Oddy) {
+      EdgeDerivatives d[kOddyResiduals];
+      for (int c = 0; c < corner_count && ok; ++c) {
+        const NodeCorner& nc = corners[c];
+        const auto& cn = setup->corners[nc.corner];
+        const double* p[4];
+        for (int i = 0; i < 4; ++i) p[i] = i == nc.slot ? x : mesh->positions[cn[i]].data();
+        double* r = residuals + c * rpc;
+        ok = delta > 0.0 ? untangle_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], delta, r, d)
+                         : oddy_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], r, d);
+        for (int i = 0; i < rpc && ok; ++i)
+          for (int k = 0; k < 3; ++k) jacobian[k * rows + c * rpc + i] = node_derivative(d, i, nc.slot, k);
+      }
     } else {
       using J = ceres::Jet<double, 3>;
       const J xj[3] = {J(x[0], 0), J(x[1], 1), J(x[2], 2)};

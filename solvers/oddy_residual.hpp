@@ -115,6 +115,82 @@ bool untangle_corner_residual(const T* c, const T* n1, const T* n2, const T* n3,
   return true;
 }
 
+// Hand-written derivatives of the Oddy and untangling residuals (faster than automatic ones; checked
+// against ceres::GradientChecker). d[m][k][j] = d r_m / d e_k[j], e_k the corner's edge vectors;
+// with respect to the nodes: d r / d x(n_k) = d[.][k], d r / d x(c) = -sum_k d[.][k].
+//
+// Oddy: r = L g / det^(2/3) with g the entries of G and L the fixed map of the header comment, so
+//   d r_m / d e_k = (d (L g)_m / d e_k) / det^(2/3) - (2/3) r_m cof_k / det,
+//   cof_0 = e1 x e2... (d det / d e_k), d G_ij / d e_k = delta_ik e_j + delta_jk e_i.
+// Untangling: r = sqrt(F / 3) h^(-1/3), F = |A|_F^2, dh/d det = h / s with s = sqrt(det^2 + 4 delta^2):
+//   d r / d e_k = r (e_k / F - cof_k / (3 s)).
+using EdgeDerivatives = double[3][3];  // [k][j]
+
+namespace oddy_detail {
+
+inline void cofactors(const double e[3][3], double cof[3][3]) {
+  for (int k = 0; k < 3; ++k) {
+    const double* a = e[(k + 1) % 3];
+    const double* b = e[(k + 2) % 3];
+    cof[k][0] = a[1] * b[2] - a[2] * b[1];
+    cof[k][1] = a[2] * b[0] - a[0] * b[2];
+    cof[k][2] = a[0] * b[1] - a[1] * b[0];
+  }
+}
+
+}  // namespace oddy_detail
+
+inline bool oddy_corner_residual_and_derivatives(const double* c, const double* n1, const double* n2,
+                                                 const double* n3, double* r, EdgeDerivatives* d) {
+  double e[3][3];
+  const double det = oddy_detail::corner_frame(c, n1, n2, n3, e);
+  if (!(det > 0.0)) return false;
+  if (!oddy_corner_residual(c, n1, n2, n3, r)) return false;
+  if (!d) return true;
+  double cof[3][3];
+  oddy_detail::cofactors(e, cof);
+  const double cr = std::cbrt(det);
+  const double s = 1.0 / (cr * cr);
+  const double s2 = std::sqrt(2.0) * s, s6 = 2.0 / std::sqrt(6.0) * s;
+  for (int m = 0; m < kOddyResiduals; ++m)
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j) d[m][k][j] = -(2.0 / 3.0) * r[m] * cof[k][j] / det;
+  for (int j = 0; j < 3; ++j) {
+    d[0][0][j] += s2 * e[1][j];  // sqrt2 G01
+    d[0][1][j] += s2 * e[0][j];
+    d[1][0][j] += s2 * e[2][j];  // sqrt2 G02
+    d[1][2][j] += s2 * e[0][j];
+    d[2][1][j] += s2 * e[2][j];  // sqrt2 G12
+    d[2][2][j] += s2 * e[1][j];
+    d[3][0][j] += s2 * e[0][j];  // (G00 - G11) / sqrt2
+    d[3][1][j] -= s2 * e[1][j];
+    d[4][0][j] += s6 * e[0][j];  // (G00 + G11 - 2 G22) / sqrt6
+    d[4][1][j] += s6 * e[1][j];
+    d[4][2][j] -= 2.0 * s6 * e[2][j];
+  }
+  return true;
+}
+
+inline bool untangle_corner_residual_and_derivatives(const double* c, const double* n1, const double* n2,
+                                                     const double* n3, double delta, double* r, EdgeDerivatives* d) {
+  untangle_corner_residual(c, n1, n2, n3, delta, r);
+  if (!d) return true;
+  double e[3][3], cof[3][3];
+  const double det = oddy_detail::corner_frame(c, n1, n2, n3, e);
+  oddy_detail::cofactors(e, cof);
+  const double f = oddy_detail::dot3(e[0], e[0]) + oddy_detail::dot3(e[1], e[1]) + oddy_detail::dot3(e[2], e[2]);
+  const double s = std::sqrt(det * det + 4.0 * delta * delta);
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j) d[0][k][j] = r[0] * (e[k][j] / f - cof[k][j] / (3.0 * s));
+  return true;
+}
+
+// Derivative of residual m with respect to node `slot` of the corner (0 = the corner itself,
+// 1..3 = its neighbours), component j.
+inline double node_derivative(const EdgeDerivatives* d, int m, int slot, int j) {
+  return slot == 0 ? -(d[m][0][j] + d[m][1][j] + d[m][2][j]) : d[m][slot - 1][j];
+}
+
 // The functors Ceres differentiates.
 struct OddyCornerFunctor {
   template <typename T>

@@ -130,6 +130,7 @@ void validate(const SmoothingOptions& o) {
   require(o.penalty_steps >= 1, "penalty_steps", "must be >= 1, got " + std::to_string(o.penalty_steps));
   require(finite_positive(o.tolerance_relative), "tolerance_relative", "must be finite and > 0");
   require(o.max_iterations_per_step >= 1, "max_iterations_per_step", "must be >= 1");
+  require(o.max_linear_iterations >= 1, "max_linear_iterations", "must be >= 1");
   require(std::isfinite(o.function_tolerance) && o.function_tolerance >= 0.0, "function_tolerance",
           "must be finite and >= 0");
   require(finite_positive(o.max_seconds_per_step), "max_seconds_per_step", "must be finite and > 0");

@@ -107,6 +107,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
     auto add = [&r](const SolveOutcome& o) {
       r.iterations += o.iterations;
       r.termination += (r.termination.empty() ? "" : "+") + o.termination;
+      if (!o.summary.empty()) r.solver_summaries.push_back(o.summary);
     };
     if (options.method == SmoothingMethod::Laplacian) {
       r.objective_kind = "laplacian";

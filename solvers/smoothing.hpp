@@ -62,22 +62,24 @@ struct SmoothingOptions {
   int num_threads = 1;  // evaluation threads (global) or node workers (local, Laplacian); >= 1
   // Nodes at most this many hex edges away from a boundary or constrained node are optimised; the
   // rest keep their positions (deep primitive cells are already cubes). Negative: every node.
-  // Nodes of inverted hexes and their neighbours are always optimised.
-  int free_layers = 2;
-  double penalty_xi0 = 1.0;     // xi of the first penalty step (dimensionless: distances are / L)
-  double penalty_growth = 10.0;  // xi is multiplied by this after each step; > 1
+  // Nodes of inverted hexes are always optimised.
+  int free_layers = 1;
+  double penalty_xi0 = 10.0;     // xi of the first penalty step (dimensionless: distances are / L)
+  double penalty_growth = 30.0;  // xi is multiplied by this after each step; > 1
   int penalty_steps = 8;        // at most this many penalty steps; >= 1
   // Converged when every constrained node is within tolerance_relative * L of its target.
   double tolerance_relative = 1e-3;
   int max_iterations_per_step = 100;  // Ceres iterations per minimisation (local: sweeps per step)
-  double function_tolerance = 1e-8;   // Ceres: stop when |d psi| / psi falls below this
+  double function_tolerance = 1e-5;   // Ceres: stop when |d psi| / psi falls below this
+  int max_linear_iterations = 500;    // CGNR: conjugate-gradient iterations per trust-region step
   double max_seconds_per_step = 600.0;  // Ceres wall-time limit of one minimisation
   // Untangling: delta = L^3 sqrt(eps (eps - s)) when the smallest corner determinant s (in L^3) is
   // below eps (Escobar's rule); eps = untangle_epsilon_relative.
-  double untangle_epsilon_relative = 1e-3;
+  double untangle_epsilon_relative = 0.3;
   int untangle_max_rounds = 4;  // regularised minimisations per penalty step before giving up
   // After convergence, put every constrained node exactly on its target unless that inverts a hex.
   bool snap_to_targets = true;
+  bool keep_solver_summaries = false;  // copy Ceres' FullReport() of every minimisation into the report
   int local_newton_iterations = 10;   // local method: TinySolver iterations per node visit
   double laplacian_relaxation = 0.5;  // Laplacian: fraction of the move to the neighbour average
 };
@@ -105,6 +107,7 @@ struct SmoothingStepReport {
   int untangle_rounds = 0;            // regularised minimisations in this step
   double time_seconds = 0.0;
   std::string termination;  // Ceres termination type(s) as text, e.g. "CONVERGENCE"
+  std::vector<std::string> solver_summaries;  // Ceres' full reports (keep_solver_summaries, global method)
 };
 
 struct SmoothingReport {

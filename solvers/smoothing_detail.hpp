@@ -52,6 +52,7 @@ void penalty_residual(const Domain& domain, const NodeConstraint& c, const doubl
 struct SolveOutcome {
   int iterations = 0;
   std::string termination;
+  std::string summary;  // Ceres' full report, if options.keep_solver_summaries (global method)
 };
 
 class StepSolver {

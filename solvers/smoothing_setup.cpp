@@ -121,7 +121,7 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
       frontier.swap(next);
     }
     for (int v = 0; v < n; ++v) s.is_free[v] = depth[v] >= 0;
-    // An inverted hex deep inside must be able to move: free its nodes and their neighbours.
+    // An inverted hex deep inside must be able to move: free its nodes.
     for (const Hex& h : mesh.hexes) {
       bool bad = false;
       for (int c = 0; c < 8 && !bad; ++c) {
@@ -129,10 +129,7 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
         bad = corner_det(mesh, {h[c], h[nb[0]], h[nb[1]], h[nb[2]]}) <= 0.0;
       }
       if (!bad) continue;
-      for (int v : h) {
-        s.is_free[v] = 1;
-        for (int k = s.edge_offsets[v]; k < s.edge_offsets[v + 1]; ++k) s.is_free[s.edge_neighbours[k]] = 1;
-      }
+      for (int v : h) s.is_free[v] = 1;
     }
   }
   for (int v : s.constrained_nodes) s.is_free[v] = 1;

@@ -173,6 +173,48 @@ bool passes_gradient_checker(const ceres::CostFunction& cost, const std::array<V
 }
 }  // namespace
 
+namespace {
+
+// The hand-written derivatives as Ceres cost functions, the way global_smoothing.cpp wraps them.
+template <int R>
+class HandCornerCost final : public ceres::SizedCostFunction<R, 3, 3, 3, 3> {
+ public:
+  explicit HandCornerCost(double delta) : delta_(delta) {}
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    EdgeDerivatives d[R];
+    const bool ok = delta_ > 0.0 ? untangle_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], delta_, r, d)
+                                 : oddy_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], r, d);
+    if (!ok) return false;
+    if (j)
+      for (int slot = 0; slot < 4; ++slot)
+        if (j[slot])
+          for (int m = 0; m < R; ++m)
+            for (int k = 0; k < 3; ++k) j[slot][3 * m + k] = node_derivative(d, m, slot, k);
+    return true;
+  }
+
+ private:
+  double delta_;
+};
+
+}  // namespace
+
+TEST(CornerResiduals, HandWrittenDerivativesPassGradientChecker) {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const auto f = frames(jittered_cube(seed, 0.2))[seed % 8];
+    EXPECT_TRUE(passes_gradient_checker(HandCornerCost<kOddyResiduals>(0.0), f)) << "seed " << seed;
+    for (const double delta : {1e-3, 1e-1}) {
+      EXPECT_TRUE(passes_gradient_checker(HandCornerCost<kUntangleResiduals>(delta), f)) << "seed " << seed;
+      EXPECT_TRUE(passes_gradient_checker(HandCornerCost<kUntangleResiduals>(delta), {f[0], f[2], f[1], f[3]}, 1e-3))
+          << "mirrored, seed " << seed;
+    }
+    // Flat corner (the pillow start): finite and differentiable. (With a tiny delta the metric
+    // varies on the scale of delta, finer than the checker's Ridders steps start.)
+    EXPECT_TRUE(passes_gradient_checker(HandCornerCost<kUntangleResiduals>(0.1), {f[0], f[1], f[2], f[0]}, 1e-5))
+        << "flat, seed " << seed;
+  }
+}
+
 TEST(CornerResiduals, AutodiffDerivativesPassGradientChecker) {
   const auto f = frames(jittered_cube(3, 0.2))[2];
   ceres::AutoDiffCostFunction<OddyCornerFunctor, kOddyResiduals, 3, 3, 3, 3> oddy(new OddyCornerFunctor{});

@@ -61,7 +61,7 @@ TEST(Smoothing, DisplacedInteriorNodeReturnsToItsGridPosition) {
   EXPECT_EQ(r.inverted_hexes, 0);
   EXPECT_GT(r.min_scaled_jacobian, 0.9999);
   ASSERT_FALSE(r.steps.empty());
-  EXPECT_DOUBLE_EQ(r.steps[0].xi, 1.0);
+  EXPECT_DOUBLE_EQ(r.steps[0].xi, SmoothingOptions{}.penalty_xi0);
   EXPECT_EQ(r.steps[0].objective_kind, "oddy");
 }
 
