@@ -100,7 +100,7 @@ hexforge_sources(HEXFORGE_APP_SOURCES)
 add_executable(hexforge ${HEXFORGE_APP_SOURCES})
 target_link_libraries(hexforge PRIVATE hexforge_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(hexforge PRIVATE ${HEXFORGE_WARNINGS})
-target_compile_definitions(hexforge PRIVATE HEXFORGE_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(hexforge PRIVATE HEXFORGE_VERSION="${PROJECT_VERSION}" HEXFORGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 enable_testing()
 add_subdirectory(tests)

@@ -1,0 +1,223 @@
+#include "src/app/commands.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "geometry/shapes.hpp"
+#include "src/app/exit_codes.hpp"
+#include "src/app/progress_printer.hpp"
+#include "src/common/errors.hpp"
+#include "src/mesh_io.hpp"
+#include "src/pipeline/options.hpp"
+#include "src/pipeline/pipeline.hpp"
+#include "src/pipeline/regression.hpp"
+#include "src/pipeline/report.hpp"
+#include "src/pipeline/scenario.hpp"
+#include "src/quality.hpp"
+
+namespace hf::app {
+namespace {
+
+std::string default_scenario_dir() {
+  if (std::filesystem::is_directory("scenarios")) return "scenarios";
+  return std::string(HEXFORGE_SOURCE_DIR) + "/scenarios";
+}
+
+void print_quality(const QualitySummary& q) {
+  std::printf("%-16s %12s %12s %12s %12s %10s\n", "metric", "min", "mean", "max", "p01", "undefined");
+  for (QualityMetric m : kAllQualityMetrics) {
+    const MetricStats& s = q.stats(m);
+    std::printf("%-16s %12.4g %12.4g %12.4g %12.4g %10d\n", quality_metric_name(m), s.min, s.mean, s.max, s.p01,
+                s.undefined_count);
+  }
+  std::printf("hexes %d, non-positive scaled Jacobian %d, degenerate %d\n", q.hex_count, q.nonpositive_scaled_jacobian,
+              q.degenerate);
+}
+
+}  // namespace
+
+void Commands::add_to(CLI::App& app) {
+  // --- mesh ---------------------------------------------------------------------------------
+  mesh_ = app.add_subcommand("mesh", "Mesh a closed surface (.stl .obj .off .ply) or remesh a hex mesh (.vtu .inp)");
+  mesh_->add_option("input", input_, "Input surface or hex mesh");
+  mesh_->add_flag("--default-case", default_case_, "Mesh the built-in crank-shaft quarter instead of an input file");
+  mesh_->add_option("-o,--output", output_, "Output mesh (.vtu .msh .inp .k .exo)")->required();
+  mesh_->add_option("--format", format_, "Output format, overriding the extension: vtu, msh, inp, k, exo");
+  mesh_->add_option("--report", report_path_, "Write every stage's report, times, quality and fidelity as JSON");
+  mesh_->add_option("--min-scaled-jacobian", min_scaled_jacobian_,
+                    "Exit with code 6 if the written mesh has a hex below this scaled Jacobian");
+  mesh_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+  for (const OptionSpec& spec : pipeline_option_specs()) {
+    mesh_->add_option_function<std::string>(
+        "--" + spec.name, [this, name = spec.name](const std::string& v) { option_values_[name] = v; }, spec.help)
+        ->type_name(spec.value_hint);
+  }
+
+  // --- check --------------------------------------------------------------------------------
+  check_ = app.add_subcommand("check", "Check a surface: readability, closedness, manifoldness, orientation, "
+                                       "self-intersections, shells; exits non-zero on an error");
+  check_->add_option("input", input_, "Input surface")->required();
+  check_->add_flag("--no-self-intersections", no_self_intersections_, "Skip the self-intersection test");
+  check_->add_option("--weld-tolerance", weld_tolerance_, "Weld vertices closer than this (world units)");
+
+  // --- quality ------------------------------------------------------------------------------
+  quality_ = app.add_subcommand("quality", "Verdict quality of a hex mesh (.vtu .inp), and fidelity to a surface");
+  quality_->add_option("mesh", mesh_path_, "Hex mesh")->required();
+  quality_->add_option("--surface", surface_path_, "Reference surface for Hausdorff distance and volume");
+  quality_->add_option("--json", json_path_, "Write the figures as JSON");
+
+  // --- run / regress / compare --------------------------------------------------------------
+  run_ = app.add_subcommand("run", "Run one scenario folder (scenarios/<name>) and check its expectations");
+  run_->add_option("scenario", scenario_, "Scenario folder")->required();
+  run_->add_option("--out-dir", out_dir_, "Write the mesh and report here");
+  run_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+
+  regress_ = app.add_subcommand("regress", "Run every scenario and print a table; compare with a baseline");
+  regress_->add_option("dir", scenario_dir_, "Folder of scenarios (default: scenarios/)");
+  regress_->add_option("--baseline", baseline_, "A previous regress JSON to compare with");
+  regress_->add_option("--json", json_path_, "Write the table as JSON");
+  regress_->add_option("--csv", csv_path_, "Write the table as CSV");
+  regress_->add_flag("--include-slow", include_slow_, "Also run scenarios marked slow");
+  regress_->add_option("--quality-margin", quality_margin_, "Allowed drop of min scaled Jacobian vs baseline");
+  regress_->add_option("--time-margin", time_margin_, "Allowed relative slowdown vs baseline (0.5 = +50%)");
+  regress_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+
+  compare_ = app.add_subcommand("compare", "Run one scenario with several smoothing presets and compare them");
+  compare_->add_option("scenario", scenario_, "Scenario folder")->required();
+  compare_->add_option("--solvers", solvers_, "Comma-separated smoothing presets (default: all)");
+  compare_->add_option("--json", json_path_, "Write the table as JSON");
+  compare_->add_option("--csv", csv_path_, "Write the table as CSV");
+  compare_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+}
+
+int Commands::run() {
+  if (mesh_->parsed()) return run_mesh();
+  if (check_->parsed()) return run_check();
+  if (quality_->parsed()) return run_quality();
+  if (run_->parsed()) return run_scenario_command();
+  if (regress_->parsed()) return run_regress();
+  if (compare_->parsed()) return run_compare();
+  return kUsageError;
+}
+
+int Commands::run_mesh() {
+  if (default_case_ == !input_.empty())
+    throw OptionError("input", "give exactly one of an input file or --default-case");
+  PipelineOptions options;
+  for (const auto& [name, value] : option_values_) set_pipeline_option(options, name, value);
+  std::optional<MeshFormat> format;
+  if (!format_.empty()) format = parse_mesh_format(format_);
+  else format = mesh_format_from_path(output_);  // validates the extension before the long work
+
+  ProgressPrinter printer(quiet_);
+  SurfaceMesh surface = default_case_ ? shapes::crankshaft_quarter() : load_domain_surface(input_, options.read);
+  if (default_case_) surface.source = "built-in crank-shaft quarter";
+  PipelineResult result = run_pipeline(std::move(surface), options, printer.callback());
+
+  MeshWriteOptions write;
+  write.format = *format;
+  write_mesh(output_, result.mesh, write);
+  if (!report_path_.empty()) write_text_file_atomic(report_path_, pipeline_report_json(result, resolve_options(options)));
+  std::cout << pipeline_summary_table(result) << "written: " << output_ << "\n";
+  if (result.quality.nonpositive_scaled_jacobian > 0) {
+    std::fprintf(stderr,
+                 "hexforge: WARNING: %d hex(es) have a non-positive scaled Jacobian (inverted or flat); "
+                 "the mesh is NOT valid for analysis\n",
+                 result.quality.nonpositive_scaled_jacobian);
+    return kBelowQuality;
+  }
+  if (min_scaled_jacobian_ > -1.0 && result.quality.scaled_jacobian.min < min_scaled_jacobian_) {
+    std::fprintf(stderr, "hexforge: min scaled Jacobian %.4f is below the requested %.4f\n",
+                 result.quality.scaled_jacobian.min, min_scaled_jacobian_);
+    return kBelowQuality;
+  }
+  return kOk;
+}
+
+int Commands::run_check() {
+  ReadOptions read;
+  read.weld_tolerance_world = weld_tolerance_;
+  CheckOptions check;
+  check.self_intersections = !no_self_intersections_;
+  SurfaceMesh surface = read_surface(input_, read);
+  const SurfaceReport report = check_surface(surface, check);
+  std::cout << input_ << "\n" << report.text();
+  return report.ok() ? kOk : kBadInput;
+}
+
+int Commands::run_quality() {
+  const HexMesh mesh = read_hex_mesh(mesh_path_);
+  const QualitySummary q = summarize_quality(mesh);
+  std::printf("%s: %d nodes, %d hexes\n", mesh_path_.c_str(), mesh.node_count(), mesh.hex_count());
+  print_quality(q);
+  std::optional<FidelityReport> fidelity;
+  if (!surface_path_.empty()) {
+    SurfaceMesh surface = read_surface(surface_path_, {});
+    fidelity = measure_fidelity(mesh, surface, FeatureGraph{}, {});
+    std::cout << fidelity_text(*fidelity);
+  }
+  if (!json_path_.empty()) write_text_file_atomic(json_path_, quality_report_json(q, fidelity ? &*fidelity : nullptr));
+  return q.nonpositive_scaled_jacobian > 0 ? kBelowQuality : kOk;
+}
+
+int Commands::run_scenario_command() {
+  const Scenario scenario = load_scenario(scenario_);
+  ProgressPrinter printer(quiet_);
+  ScenarioOutcome outcome = run_scenario(scenario, {}, printer.callback());
+  if (!out_dir_.empty() && outcome.result) {
+    std::filesystem::create_directories(out_dir_);
+    MeshWriteOptions write;
+    write.format = MeshFormat::Vtu;
+    write_mesh(out_dir_ + "/" + scenario.name + ".vtu", outcome.result->mesh, write);
+    PipelineOptions options;
+    for (const auto& [k, v] : scenario.options) set_pipeline_option(options, k, v);
+    write_text_file_atomic(out_dir_ + "/" + scenario.name + ".json",
+                           pipeline_report_json(*outcome.result, resolve_options(options)));
+  }
+  std::cout << regression_table({outcome});
+  for (const auto& f : outcome.failures) std::cout << "  FAIL: " << f << "\n";
+  return outcome.passed ? kOk : kBelowQuality;
+}
+
+int Commands::run_regress() {
+  const std::string dir = scenario_dir_.empty() ? default_scenario_dir() : scenario_dir_;
+  RegressionOptions ro;
+  ro.include_slow = include_slow_;
+  ro.quality_margin = quality_margin_;
+  ro.time_margin_relative = time_margin_;
+  ProgressPrinter printer(quiet_);
+  RegressionRun run = run_regression(dir, ro, printer.callback());
+  std::cout << regression_table(run.outcomes);
+  if (!csv_path_.empty()) write_text_file_atomic(csv_path_, regression_csv(run.outcomes));
+  if (!json_path_.empty()) write_text_file_atomic(json_path_, regression_json(run.outcomes));
+  bool ok = run.all_passed();
+  if (!baseline_.empty()) {
+    const auto drops = compare_with_baseline(run.outcomes, baseline_, ro);
+    for (const auto& d : drops) std::cout << "REGRESSION: " << d << "\n";
+    ok = ok && drops.empty();
+  }
+  return ok ? kOk : kBelowQuality;
+}
+
+int Commands::run_compare() {
+  const Scenario scenario = load_scenario(scenario_);
+  std::vector<std::string> presets;
+  if (solvers_.empty()) presets = smoothing_preset_names();
+  else {
+    std::stringstream ss(solvers_);
+    for (std::string p; std::getline(ss, p, ',');)
+      if (!p.empty()) presets.push_back(p);
+  }
+  for (const auto& p : presets) smoothing_preset(p);  // validate all names before the long work
+  ProgressPrinter printer(quiet_);
+  const auto rows = compare_solvers(scenario, presets, printer.callback());
+  std::cout << comparison_table(rows);
+  if (!csv_path_.empty()) write_text_file_atomic(csv_path_, comparison_csv(rows));
+  if (!json_path_.empty()) write_text_file_atomic(json_path_, comparison_json(rows));
+  return kOk;
+}
+
+}  // namespace hf::app

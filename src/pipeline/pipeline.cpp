@@ -1,0 +1,145 @@
+#include "src/pipeline/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "geometry/surface_domain.hpp"
+#include "src/common/errors.hpp"
+#include "src/mesh_io.hpp"
+#include "src/mesh_topology.hpp"
+
+namespace hf {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class StageClock {
+ public:
+  explicit StageClock(PipelineResult& r) : r_(r), start_(Clock::now()), last_(start_) {}
+  void lap(const std::string& stage) {
+    const auto now = Clock::now();
+    r_.times.push_back({stage, std::chrono::duration<double>(now - last_).count()});
+    last_ = now;
+    r_.total_seconds = std::chrono::duration<double>(now - start_).count();
+  }
+
+ private:
+  PipelineResult& r_;
+  Clock::time_point start_, last_;
+};
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+}  // namespace
+
+SurfaceMesh load_domain_surface(const std::string& path, const ReadOptions& options) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".vtu" || ext == ".inp") {
+    // Remeshing: the boundary of the (distorted) hex mesh is the domain.
+    SurfaceMesh s = hex_mesh_boundary_surface(read_hex_mesh(path));
+    s.source = path;
+    if (options.weld_tolerance_world > 0) weld_vertices(s, options.weld_tolerance_world);
+    return s;
+  }
+  return read_surface(path, options);
+}
+
+PipelineOptions resolve_options(PipelineOptions o) {
+  // The preset gives the smoothing configuration; the thread count applies to every stage.
+  o.smoothing = smoothing_preset(o.smoothing_preset);
+  const SmoothingOverrides& x = o.smoothing_overrides;
+  if (x.method) o.smoothing.method = *x.method;
+  if (x.minimizer) o.smoothing.minimizer = *x.minimizer;
+  if (x.linear_solver) o.smoothing.linear_solver = *x.linear_solver;
+  if (x.objective) o.smoothing.objective = *x.objective;
+  if (x.penalty_xi0) o.smoothing.penalty_xi0 = *x.penalty_xi0;
+  if (x.penalty_growth) o.smoothing.penalty_growth = *x.penalty_growth;
+  if (x.penalty_steps) o.smoothing.penalty_steps = *x.penalty_steps;
+  if (x.max_iterations_per_step) o.smoothing.max_iterations_per_step = *x.max_iterations_per_step;
+  if (x.free_layers) o.smoothing.free_layers = *x.free_layers;
+  if (x.tolerance_relative) o.smoothing.tolerance_relative = *x.tolerance_relative;
+  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = o.threads > 0 ? o.threads : hw;
+  o.smoothing.num_threads = threads;
+  o.grid.thread_count = threads;
+  validate(o.smoothing);
+  validate(o.envelope);
+  if (!(o.voxels_per_cell >= 1.0)) throw OptionError("voxels-per-cell", "must be at least 1");
+  if (!(o.band_cells >= 1.0)) throw OptionError("band-cells", "must be at least 1");
+  return o;
+}
+
+PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {
+  const PipelineOptions o = resolve_options(input_options);
+  PipelineResult r;
+  StageClock clock(r);
+  const std::string source = surface.source.empty() ? std::string("input surface") : surface.source;
+
+  // 1. Boundary description: checks (fixing an inward orientation), characteristic curves, patches.
+  report_progress(progress, "check", 0.0, source);
+  r.surface_report = check_surface(surface, o.check);
+  require_valid_surface(r.surface_report, source);
+  clock.lap("check");
+  report_progress(progress, "features", 0.0);
+  r.features = find_features(surface, o.features);
+  clock.lap("features");
+
+  // The distance field's voxel follows the cell size; its band covers the gap and the envelope layers.
+  const Box3 bounds = bounding_box(surface);
+  const double h = resolve_cell_size(o.grid, bounds);
+  report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
+  DomainOptions domain_options;
+  domain_options.voxel_size_world = h / o.voxels_per_cell;
+  domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * h;
+  const std::unique_ptr<Domain> domain = make_surface_domain(surface, r.features, domain_options);
+  clock.lap("distance field");
+
+  // 2. Primitive mesh, with the domain's topology or a TopologyError.
+  ExpectedTopology expected;
+  expected.components = r.surface_report.topology.bodies;
+  expected.cavities = r.surface_report.topology.cavities;
+  expected.genus = r.surface_report.topology.genus_sum;
+  GridOptions grid = o.grid;
+  grid.cell_size_world = h;
+  PrimitiveMesh primitive = build_primitive_mesh(*domain, expected, grid, progress);
+  r.grid = primitive.grid;
+  r.primitive_report = primitive.report;
+  clock.lap("primitive mesh");
+
+  // 3. Characteristic nodes.
+  report_progress(progress, "paths", 0.0);
+  CharacteristicNodes nodes = select_characteristic_nodes(primitive.mesh, *domain, surface, r.features, o.paths);
+  r.path_report = nodes.report;
+  clock.lap("characteristic nodes");
+
+  // 4. Enveloping (checks its own invariants after each step).
+  report_progress(progress, "envelope", 0.0);
+  EnvelopeResult enveloped = envelope(primitive.mesh, nodes.paths, domain.get(), o.envelope);
+  r.envelope_report = enveloped.report;
+  r.paths = std::move(enveloped.paths);
+  r.mesh = std::move(enveloped.mesh);
+  clock.lap("enveloping");
+
+  // 5. Smoothing.
+  if (!o.skip_smoothing) {
+    r.smoothing_report = smooth_mesh(r.mesh, *domain, o.smoothing, progress);
+    clock.lap("smoothing");
+  }
+
+  // Quality and fidelity of what we hand out.
+  report_progress(progress, "quality", 0.0);
+  r.quality = summarize_quality(r.mesh);
+  r.fidelity = measure_fidelity(r.mesh, surface, r.features, r.paths, {});
+  clock.lap("quality");
+  r.surface = std::move(surface);
+  report_progress(progress, "done", 1.0);
+  return r;
+}
+
+}  // namespace hf

@@ -1,0 +1,90 @@
+#pragma once
+// The method end to end, in the paper's order: boundary description, primitive mesh,
+// characteristic nodes, double enveloping, mesh smoothing; then quality and fidelity.
+// Plain options in, a result with every stage's report out. Nothing here prints or exits.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/feature_graph.hpp"
+#include "geometry/features.hpp"
+#include "geometry/surface_check.hpp"
+#include "geometry/surface_io.hpp"
+#include "solvers/smoothing.hpp"
+#include "src/characteristic_paths.hpp"
+#include "src/common/progress.hpp"
+#include "src/envelope.hpp"
+#include "src/fidelity.hpp"
+#include "src/hex_mesh.hpp"
+#include "src/primitive_mesh.hpp"
+#include "src/quality.hpp"
+
+namespace hf {
+
+// Smoothing fields the user set explicitly: applied on top of the chosen preset.
+struct SmoothingOverrides {
+  std::optional<SmoothingMethod> method;
+  std::optional<SmoothingMinimizer> minimizer;
+  std::optional<SmoothingLinearSolver> linear_solver;
+  std::optional<SmoothingObjective> objective;
+  std::optional<double> penalty_xi0;
+  std::optional<double> penalty_growth;
+  std::optional<int> penalty_steps;
+  std::optional<int> max_iterations_per_step;
+  std::optional<int> free_layers;
+  std::optional<double> tolerance_relative;
+};
+
+struct PipelineOptions {
+  ReadOptions read;
+  CheckOptions check;
+  FeatureOptions features;
+  GridOptions grid;
+  PathOptions paths;
+  EnvelopeOptions envelope;
+  std::string smoothing_preset = "default";  // see smoothing_preset_names()
+  SmoothingOverrides smoothing_overrides;    // applied on top of the preset
+  SmoothingOptions smoothing;                // derived by resolve_options(): preset + overrides
+  int threads = 0;                           // 0: all hardware threads
+  // Distance-field resolution, tied to the cell size: voxel = cell / voxels_per_cell.
+  double voxels_per_cell = 4.0;
+  // Narrow band half-width in cells: must cover the gap plus both envelope layers.
+  double band_cells = 4.0;
+  // Skip smoothing (debugging the earlier stages): the mesh keeps its starting geometry.
+  bool skip_smoothing = false;
+};
+
+struct StageTime {
+  std::string stage;
+  double seconds = 0.0;
+};
+
+struct PipelineResult {
+  SurfaceMesh surface;
+  SurfaceReport surface_report;
+  FeatureGraph features;
+  GridSpec grid;
+  PrimitiveMeshReport primitive_report;
+  PathReport path_report;
+  EnvelopeReport envelope_report;
+  SmoothingReport smoothing_report;
+  HexMesh mesh;
+  std::vector<CharacteristicPath> paths;
+  QualitySummary quality;
+  FidelityReport fidelity;
+  std::vector<StageTime> times;
+  double total_seconds = 0.0;
+};
+
+// Reads a triangle surface (.stl .obj .off .ply) or the boundary of a hex mesh (.vtu .inp: the
+// remeshing case) into a surface.
+SurfaceMesh load_domain_surface(const std::string& path, const ReadOptions& options);
+
+// Runs every stage on a surface. Throws InputError/TopologyError on bad input, OptionError on bad
+// options; an expected shortfall (smoothing not converged) is in the reports.
+PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& options, const ProgressFn& progress = {});
+
+// Applies the smoothing preset, then validates every option (OptionError names the first bad one).
+PipelineOptions resolve_options(PipelineOptions options);
+
+}  // namespace hf

@@ -1,0 +1,259 @@
+#include "src/pipeline/report.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <unistd.h>
+
+#include "src/common/errors.hpp"
+
+namespace hf {
+namespace {
+
+using nlohmann::json;
+
+json types_json(const TypeCounts& t) {
+  return {{"internal", t.internal}, {"type0", t.type0}, {"type1", t.type1}, {"type2", t.type2}, {"type3", t.type3}};
+}
+
+json stats_json(const MetricStats& s) {
+  return {{"min", s.min},         {"mean", s.mean},          {"max", s.max},
+          {"p01", s.p01},         {"p99", s.p99},            {"defined", s.defined_count},
+          {"undefined", s.undefined_count}, {"bin_edges", s.bin_edges}, {"bin_counts", s.bin_counts}};
+}
+
+json surface_json(const SurfaceReport& s) {
+  json defects = json::array();
+  for (const auto& d : s.defects)
+    defects.push_back({{"kind", to_string(d.kind)}, {"severity", to_string(d.severity)}, {"count", d.count}});
+  return {{"source", s.source},
+          {"vertices", s.vertex_count},
+          {"triangles", s.triangle_count},
+          {"defects", defects},
+          {"shells_flipped", s.shells_flipped},
+          {"bodies", s.topology.bodies},
+          {"cavities", s.topology.cavities},
+          {"genus", s.topology.genus_sum}};
+}
+
+json primitive_json(const GridSpec& g, const PrimitiveMeshReport& p) {
+  return {{"cell_size", g.cell_size_world},
+          {"origin", {g.origin.x(), g.origin.y(), g.origin.z()}},
+          {"dims", g.dims},
+          {"cells_total", p.cells_total},
+          {"cells_kept", p.cells_kept},
+          {"cells_by_distance_field", p.cells_by_distance_field},
+          {"cells_tested_exactly", p.cells_tested_exactly},
+          {"repair_cells_added", p.repair_cells_added},
+          {"repair_cells_removed", p.repair_cells_removed},
+          {"specks_dropped", p.specks_dropped},
+          {"components", p.found.components},
+          {"cavities", p.found.cavities},
+          {"genus", p.found.genus},
+          {"classify_seconds", p.classify_seconds},
+          {"repair_seconds", p.repair_seconds}};
+}
+
+json envelope_json(const EnvelopeReport& e) {
+  return {{"scheme", std::string(envelope_scheme_name(e.scheme))},
+          {"types_primitive", types_json(e.types_primitive)},
+          {"types_after_step1", types_json(e.types_after_step1)},
+          {"types_after_step2", types_json(e.types_after_step2)},
+          {"types_final", types_json(e.types_final)},
+          {"hexes_primitive", e.hexes_primitive},
+          {"hexes_final", e.hexes_final},
+          {"nodes_final", e.nodes_final},
+          {"characteristic_edges", e.characteristic_edges},
+          {"exposed_edges", e.exposed_edges},
+          {"non_type0_boundary_hexes", e.non_type0_boundary_hexes.size()},
+          {"new_hexes", e.new_hexes},
+          {"new_hexes_positive_jacobians", e.new_hexes_positive_jacobians}};
+}
+
+json smoothing_json(const SmoothingReport& s) {
+  json steps = json::array();
+  for (const auto& st : s.steps)
+    steps.push_back({{"step", st.step},
+                     {"xi", st.xi},
+                     {"objective_kind", st.objective_kind},
+                     {"objective", st.objective},
+                     {"max_violation_relative", st.max_violation_relative},
+                     {"mean_violation_relative", st.mean_violation_relative},
+                     {"min_scaled_jacobian", st.min_scaled_jacobian},
+                     {"mean_scaled_jacobian", st.mean_scaled_jacobian},
+                     {"inverted_hexes", st.inverted_hexes},
+                     {"iterations", st.iterations},
+                     {"seconds", st.time_seconds},
+                     {"termination", st.termination}});
+  return {{"converged", s.converged},
+          {"reason", s.reason},
+          {"free_nodes", s.free_nodes},
+          {"constrained_nodes", s.constrained_nodes},
+          {"max_violation_relative", s.max_violation_relative},
+          {"mean_violation_relative", s.mean_violation_relative},
+          {"initial_inverted_hexes", s.initial_inverted_hexes},
+          {"inverted_hexes", s.inverted_hexes},
+          {"seconds", s.time_seconds},
+          {"steps", steps}};
+}
+
+json path_report_json(const PathReport& p) {
+  json curves = json::array();
+  for (const auto& c : p.curves)
+    curves.push_back({{"curve", c.curve},
+                      {"nodes", c.node_count},
+                      {"hausdorff_path_to_curve", c.hausdorff_path_to_curve_world},
+                      {"hausdorff_curve_to_path", c.hausdorff_curve_to_path_world}});
+  json failures = json::array();
+  for (const auto& f : p.failures) failures.push_back({{"kind", to_string(f.kind)}, {"message", f.message}});
+  return {{"boundary_nodes", p.boundary_nodes}, {"boundary_quads", p.boundary_quads}, {"regions", p.regions},
+          {"curves", curves}, {"failures", failures}, {"seconds", p.seconds}};
+}
+
+json fidelity_json(const FidelityReport& f) {
+  json curves = json::array();
+  for (const auto& c : f.curves)
+    curves.push_back({{"curve", c.curve}, {"has_path", c.has_path}, {"max_distance", c.max_distance},
+                      {"max_distance_relative", c.max_distance_relative}});
+  return {{"bbox_diagonal", f.bbox_diagonal},
+          {"hausdorff", f.hausdorff},
+          {"hausdorff_relative", f.hausdorff_relative},
+          {"mesh_to_surface_max", f.mesh_to_surface_max},
+          {"surface_to_mesh_max", f.surface_to_mesh_max},
+          {"mean_distance_relative", f.mean_distance_relative},
+          {"mesh_volume", f.mesh_volume},
+          {"surface_volume", f.surface_volume},
+          {"volume_difference_relative", f.volume_difference_relative},
+          {"curves_without_path", f.curves_without_path},
+          {"curve_max_distance_relative", f.curve_max_distance_relative},
+          {"curves", curves}};
+}
+
+json quality_json(const QualitySummary& q) {
+  return {{"hexes", q.hex_count},
+          {"nonpositive_scaled_jacobian", q.nonpositive_scaled_jacobian},
+          {"degenerate", q.degenerate},
+          {"scaled_jacobian", stats_json(q.scaled_jacobian)},
+          {"oddy", stats_json(q.oddy)},
+          {"condition", stats_json(q.condition)},
+          {"edge_ratio", stats_json(q.edge_ratio)},
+          {"jacobian", stats_json(q.jacobian)}};
+}
+
+}  // namespace
+
+std::string quality_report_json(const QualitySummary& quality, const FidelityReport* fidelity) {
+  json j = {{"quality", quality_json(quality)}};
+  if (fidelity) j["fidelity"] = fidelity_json(*fidelity);
+  return j.dump(2) + "\n";
+}
+
+std::string fidelity_summary_line(const FidelityReport& f) {
+  char line[256];
+  std::snprintf(line, sizeof line, "Hausdorff %.4g (%.3f%% of the diagonal), curves max %.3f%%, volume %+.3f%%",
+                f.hausdorff, 100 * f.hausdorff_relative, 100 * f.curve_max_distance_relative,
+                100 * f.volume_difference_relative);
+  return line;
+}
+
+std::string fidelity_text(const FidelityReport& f) {
+  char text[1024];
+  std::snprintf(text, sizeof text,
+                "fidelity: Hausdorff %.6g (%.4f%% of the bounding-box diagonal %.6g)\n"
+                "  mesh -> surface max %.6g mean %.6g; surface -> mesh max %.6g mean %.6g\n"
+                "  volume: mesh %.6g, surface %.6g, difference %+.4f%%\n",
+                f.hausdorff, 100 * f.hausdorff_relative, f.bbox_diagonal, f.mesh_to_surface_max,
+                f.mesh_to_surface_mean, f.surface_to_mesh_max, f.surface_to_mesh_mean, f.mesh_volume, f.surface_volume,
+                100 * f.volume_difference_relative);
+  return text;
+}
+
+std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions& o) {
+  json times = json::object();
+  for (const auto& t : r.times) times[t.stage] = t.seconds;
+  json j;
+  j["hexforge"] = {{"version", HEXFORGE_VERSION}};
+  j["options"] = {{"feature_angle_degrees", o.features.angle_degrees},
+                  {"cell_size", r.grid.cell_size_world},
+                  {"gap_cells", o.grid.gap_cells},
+                  {"envelope", std::string(envelope_scheme_name(o.envelope.scheme))},
+                  {"preset", o.smoothing_preset},
+                  {"threads", o.smoothing.num_threads}};
+  j["surface"] = surface_json(r.surface_report);
+  j["features"] = {{"curves", r.features.curves.size()},
+                   {"junctions", r.features.junctions.size()},
+                   {"patches", r.features.patch_count}};
+  j["primitive_mesh"] = primitive_json(r.grid, r.primitive_report);
+  j["characteristic_nodes"] = path_report_json(r.path_report);
+  j["envelope"] = envelope_json(r.envelope_report);
+  j["smoothing"] = smoothing_json(r.smoothing_report);
+  j["quality"] = quality_json(r.quality);
+  j["quality"]["nodes"] = r.mesh.node_count();
+  j["fidelity"] = fidelity_json(r.fidelity);
+  j["times_seconds"] = times;
+  j["total_seconds"] = r.total_seconds;
+  j["hexes_per_second"] = r.total_seconds > 0 ? r.quality.hex_count / r.total_seconds : 0.0;
+  return j.dump(2) + "\n";
+}
+
+std::string pipeline_summary_table(const PipelineResult& r) {
+  std::ostringstream s;
+  char line[256];
+  s << "stage                     seconds\n";
+  for (const auto& t : r.times) {
+    std::snprintf(line, sizeof line, "  %-22s %8.3f\n", t.stage.c_str(), t.seconds);
+    s << line;
+  }
+  std::snprintf(line, sizeof line, "  %-22s %8.3f\n", "total", r.total_seconds);
+  s << line;
+  std::snprintf(line, sizeof line,
+                "surface    %zu triangles, %zu curves, %zu junctions, %d patches\n"
+                "primitive  %ld hexes, cell size %.4g\n"
+                "envelope   %s: %d hexes, %d nodes; boundary types after: %s\n",
+                r.surface_report.triangle_count, r.features.curves.size(), r.features.junctions.size(),
+                r.features.patch_count, r.primitive_report.cells_kept, r.grid.cell_size_world,
+                std::string(envelope_scheme_name(r.envelope_report.scheme)).c_str(), r.mesh.hex_count(),
+                r.mesh.node_count(), r.envelope_report.types_final.describe().c_str());
+  s << line;
+  std::snprintf(line, sizeof line, "smoothing  %s (%s); max constraint violation %.3g of the edge length\n",
+                r.smoothing_report.converged ? "converged" : "NOT converged", r.smoothing_report.reason.c_str(),
+                r.smoothing_report.max_violation_relative);
+  s << line;
+  std::snprintf(line, sizeof line,
+                "quality    %d hexes, scaled Jacobian min %.4f mean %.4f p01 %.4f, inverted/flat %d\n",
+                r.quality.hex_count, r.quality.scaled_jacobian.min, r.quality.scaled_jacobian.mean,
+                r.quality.scaled_jacobian.p01, r.quality.nonpositive_scaled_jacobian);
+  s << line;
+  s << "fidelity   " << fidelity_summary_line(r.fidelity) << "\n";
+  std::snprintf(line, sizeof line, "speed      %.0f hexes per second end to end\n",
+                r.total_seconds > 0 ? r.quality.hex_count / r.total_seconds : 0.0);
+  s << line;
+  return s.str();
+}
+
+void write_text_file_atomic(const std::string& path, const std::string& text) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw IoError(path + ": cannot create the file (does the folder exist and is it writable?)");
+    out << text;
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw IoError(path + ": write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw IoError(path + ": cannot rename the temporary file into place: " + ec.message());
+  }
+}
+
+}  // namespace hf

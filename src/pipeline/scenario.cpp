@@ -1,0 +1,209 @@
+#include "src/pipeline/scenario.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "geometry/shapes.hpp"
+#include "src/common/errors.hpp"
+#include "src/pipeline/options.hpp"
+#include "src/pipeline/regression.hpp"
+
+namespace hf {
+namespace {
+
+using nlohmann::json;
+
+void require_known_keys(const json& j, const std::set<std::string>& known, const std::string& file,
+                        const std::string& where) {
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (!known.count(it.key())) {
+      std::string valid;
+      for (const auto& k : known) valid += (valid.empty() ? "" : ", ") + k;
+      throw InputError(file, "unknown key \"" + it.key() + "\"", where, "valid keys: " + valid);
+    }
+}
+
+double number_at(const json& j, const std::string& key, const std::string& file, const std::string& where) {
+  if (!j.is_number()) throw InputError(file, "\"" + key + "\" must be a number", where);
+  return j.get<double>();
+}
+
+std::string option_text(const json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_number_integer()) return std::to_string(v.get<long long>());
+  if (v.is_number()) {
+    std::ostringstream s;
+    s.precision(17);
+    s << v.get<double>();
+    return s.str();
+  }
+  return v.dump();
+}
+
+}  // namespace
+
+Scenario load_scenario(const std::string& folder) {
+  namespace fs = std::filesystem;
+  const std::string file = (fs::path(folder) / "scenario.json").string();
+  std::ifstream in(file);
+  if (!in) throw InputError(file, "cannot open the scenario file", "", "give a folder holding scenario.json");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw InputError(file, std::string("not valid JSON: ") + e.what(), "byte " + std::to_string(e.byte));
+  }
+  if (!j.is_object()) throw InputError(file, "the scenario must be a JSON object");
+  require_known_keys(j, {"description", "slow", "geometry", "options", "expect"}, file, "top level");
+
+  Scenario s;
+  s.folder = fs::absolute(folder).lexically_normal().string();
+  s.name = fs::path(s.folder).filename().string();
+  if (s.name.empty()) s.name = fs::path(s.folder).parent_path().filename().string();
+  if (j.contains("description")) s.description = j["description"].get<std::string>();
+  if (j.contains("slow")) {
+    if (!j["slow"].is_boolean()) throw InputError(file, "\"slow\" must be true or false", "top level");
+    s.slow = j["slow"].get<bool>();
+  }
+  if (!j.contains("geometry")) throw InputError(file, "missing \"geometry\"", "top level",
+                                                "add {\"generator\": NAME} or {\"file\": PATH}");
+  const json& g = j["geometry"];
+  require_known_keys(g, {"generator", "params", "file"}, file, "geometry");
+  if (g.contains("generator") == g.contains("file"))
+    throw InputError(file, "geometry needs exactly one of \"generator\" or \"file\"", "geometry");
+  if (g.contains("generator")) {
+    s.generator = g["generator"].get<std::string>();
+    if (g.contains("params"))
+      for (auto it = g["params"].begin(); it != g["params"].end(); ++it)
+        s.generator_params.emplace_back(it.key(), number_at(it.value(), it.key(), file, "geometry.params"));
+  } else {
+    s.surface_file = (fs::path(s.folder) / g["file"].get<std::string>()).string();
+  }
+  if (j.contains("options")) {
+    PipelineOptions probe;  // validate every option now, with the file named in the error
+    for (auto it = j["options"].begin(); it != j["options"].end(); ++it) {
+      const std::string value = option_text(it.value());
+      try {
+        set_pipeline_option(probe, it.key(), value);
+      } catch (const OptionError& e) {
+        throw InputError(file, e.what(), "options." + it.key());
+      }
+      s.options.emplace_back(it.key(), value);
+    }
+  }
+  if (j.contains("expect")) {
+    const json& e = j["expect"];
+    require_known_keys(e, {"min_scaled_jacobian", "mean_scaled_jacobian", "hausdorff_relative",
+                           "curve_deviation_relative", "hex_count", "error"},
+                       file, "expect");
+    auto num = [&](const char* k) -> std::optional<double> {
+      if (!e.contains(k)) return std::nullopt;
+      return number_at(e[k], k, file, "expect");
+    };
+    s.expect.min_scaled_jacobian = num("min_scaled_jacobian");
+    s.expect.mean_scaled_jacobian = num("mean_scaled_jacobian");
+    s.expect.hausdorff_relative = num("hausdorff_relative");
+    s.expect.curve_deviation_relative = num("curve_deviation_relative");
+    if (e.contains("hex_count")) {
+      const json& hc = e["hex_count"];
+      if (!hc.is_array() || hc.size() != 2)
+        throw InputError(file, "\"hex_count\" must be [min, max]", "expect.hex_count");
+      s.expect.hex_count_min = hc[0].get<long>();
+      s.expect.hex_count_max = hc[1].get<long>();
+    }
+    if (e.contains("error")) s.expect.error = e["error"].get<std::string>();
+  }
+  return s;
+}
+
+std::vector<std::string> find_scenarios(const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(dir)) throw InputError(dir, "not a folder of scenarios");
+  std::vector<std::string> out;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.is_directory() && fs::exists(entry.path() / "scenario.json")) out.push_back(entry.path().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+SurfaceMesh scenario_surface(const Scenario& scenario, const ReadOptions& read) {
+  if (!scenario.generator.empty()) {
+    std::map<std::string, double> params(scenario.generator_params.begin(), scenario.generator_params.end());
+    SurfaceMesh s = shapes::generate_shape(scenario.generator, params);
+    s.source = "generator " + scenario.generator + " (" + scenario.name + ")";
+    return s;
+  }
+  return load_domain_surface(scenario.surface_file, read);
+}
+
+ScenarioOutcome run_scenario(const Scenario& scenario, const std::vector<std::pair<std::string, std::string>>& extra,
+                             const ProgressFn& progress) {
+  ScenarioOutcome out;
+  out.name = scenario.name;
+  PipelineOptions options;
+  for (const auto& [k, v] : scenario.options) set_pipeline_option(options, k, v);
+  for (const auto& [k, v] : extra) set_pipeline_option(options, k, v);
+
+  reset_peak_rss();
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    SurfaceMesh surface = scenario_surface(scenario, options.read);
+    out.result = run_pipeline(std::move(surface), options, progress);
+  } catch (const InputError& e) {
+    out.error = e.what();
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.peak_rss_mb = peak_rss_mb();
+
+  const ScenarioExpect& x = scenario.expect;
+  if (x.error) {
+    if (out.result) out.failures.push_back("expected an error containing \"" + *x.error + "\" but meshing succeeded");
+    else if (out.error.find(*x.error) == std::string::npos)
+      out.failures.push_back("expected an error containing \"" + *x.error + "\", got: " + out.error);
+    out.passed = out.failures.empty();
+    return out;
+  }
+  if (!out.result) {
+    out.failures.push_back("failed: " + out.error);
+    return out;
+  }
+  const PipelineResult& r = *out.result;
+  out.hexes = r.mesh.hex_count();
+  out.min_scaled_jacobian = r.quality.scaled_jacobian.min;
+  out.mean_scaled_jacobian = r.quality.scaled_jacobian.mean;
+  out.hausdorff_relative = r.fidelity.hausdorff_relative;
+  out.curve_deviation_relative = r.fidelity.curve_max_distance_relative;
+  auto fmt = [](double v) {
+    std::ostringstream s;
+    s.precision(4);
+    s << v;
+    return s.str();
+  };
+  if (r.quality.nonpositive_scaled_jacobian > 0)
+    out.failures.push_back(std::to_string(r.quality.nonpositive_scaled_jacobian) + " inverted or flat hex(es)");
+  if (x.min_scaled_jacobian && !(out.min_scaled_jacobian >= *x.min_scaled_jacobian))
+    out.failures.push_back("min scaled Jacobian " + fmt(out.min_scaled_jacobian) + " < " + fmt(*x.min_scaled_jacobian));
+  if (x.mean_scaled_jacobian && !(out.mean_scaled_jacobian >= *x.mean_scaled_jacobian))
+    out.failures.push_back("mean scaled Jacobian " + fmt(out.mean_scaled_jacobian) + " < " +
+                           fmt(*x.mean_scaled_jacobian));
+  if (x.hausdorff_relative && !(out.hausdorff_relative <= *x.hausdorff_relative))
+    out.failures.push_back("Hausdorff " + fmt(out.hausdorff_relative) + " > " + fmt(*x.hausdorff_relative));
+  if (x.curve_deviation_relative && !(out.curve_deviation_relative <= *x.curve_deviation_relative))
+    out.failures.push_back("curve deviation " + fmt(out.curve_deviation_relative) + " > " +
+                           fmt(*x.curve_deviation_relative));
+  if (x.hex_count_min && out.hexes < *x.hex_count_min)
+    out.failures.push_back("hex count " + std::to_string(out.hexes) + " < " + std::to_string(*x.hex_count_min));
+  if (x.hex_count_max && out.hexes > *x.hex_count_max)
+    out.failures.push_back("hex count " + std::to_string(out.hexes) + " > " + std::to_string(*x.hex_count_max));
+  out.passed = out.failures.empty();
+  return out;
+}
+
+}  // namespace hf

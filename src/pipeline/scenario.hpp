@@ -1,0 +1,74 @@
+#pragma once
+// Scenarios: one end-to-end case per folder scenarios/<name>/scenario.json, with its geometry
+// (a shipped surface or a named generator), its options and the expectations its result must meet.
+//
+// scenario.json (unknown keys are errors):
+// {
+//   "description": "text",
+//   "slow": false,                       // slow scenarios are left out of the default test run
+//   "geometry": {"generator": "box", "params": {"x": 1}}   or   {"file": "part.stl"},
+//   "options": {"cell-size": "2.0", "envelope": "double-nonisomorphic", ...},  // pipeline_option_specs()
+//   "expect": {
+//     "min_scaled_jacobian": 0.2,        // every hex at least this
+//     "mean_scaled_jacobian": 0.8,
+//     "hausdorff_relative": 0.02,        // two-sided, relative to the bounding-box diagonal
+//     "curve_deviation_relative": 0.03,  // largest curve-to-mesh-edge distance / diagonal
+//     "hex_count": [100, 20000],
+//     "error": "open boundary"           // instead of the above: must fail with an error containing this
+//   }
+// }
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/pipeline/pipeline.hpp"
+
+namespace hf {
+
+struct ScenarioExpect {
+  std::optional<double> min_scaled_jacobian;
+  std::optional<double> mean_scaled_jacobian;
+  std::optional<double> hausdorff_relative;
+  std::optional<double> curve_deviation_relative;
+  std::optional<long> hex_count_min, hex_count_max;
+  std::optional<std::string> error;  // substring of the expected error message
+};
+
+struct Scenario {
+  std::string name;  // folder name
+  std::string folder;
+  std::string description;
+  bool slow = false;
+  std::string generator;  // or
+  std::vector<std::pair<std::string, double>> generator_params;
+  std::string surface_file;  // absolute path
+  std::vector<std::pair<std::string, std::string>> options;
+  ScenarioExpect expect;
+};
+
+// Throws InputError (file, key) on a malformed or unknown key, OptionError on a bad option value.
+Scenario load_scenario(const std::string& folder);
+// Scenario folders below dir (those with a scenario.json), sorted by name.
+std::vector<std::string> find_scenarios(const std::string& dir);
+
+struct ScenarioOutcome {
+  std::string name;
+  bool passed = false;
+  std::vector<std::string> failures;  // expectation failures, in words
+  std::string error;                  // the error the run ended with, if any
+  long hexes = 0;
+  double min_scaled_jacobian = 0, mean_scaled_jacobian = 0;
+  double hausdorff_relative = 0, curve_deviation_relative = 0;
+  double seconds = 0;
+  double peak_rss_mb = 0;
+  std::optional<PipelineResult> result;  // present when the pipeline completed
+};
+
+// Runs one scenario; extra options (e.g. a solver preset for comparisons) override the scenario's.
+ScenarioOutcome run_scenario(const Scenario& scenario, const std::vector<std::pair<std::string, std::string>>& extra = {},
+                             const ProgressFn& progress = {});
+
+// The surface a scenario meshes (generated or read).
+SurfaceMesh scenario_surface(const Scenario& scenario, const ReadOptions& read);
+
+}  // namespace hf
