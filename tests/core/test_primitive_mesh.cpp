@@ -2,6 +2,10 @@
 
 #include <cmath>
 
+#include "geometry/features.hpp"
+#include "geometry/shapes.hpp"
+#include "geometry/surface_domain.hpp"
+#include "src/characteristic_paths.hpp"
 #include "src/common/errors.hpp"
 #include "src/mesh_topology.hpp"
 #include "src/primitive_mesh.hpp"
@@ -352,5 +356,51 @@ TEST(PrimitiveMesh, ThinWallOpeningACavityIsReportedWhere) {
     EXPECT_NE(std::string(e.what()).find("cavities 0 (domain: 1)"), std::string::npos) << e.what();
     EXPECT_NE(e.where().find("thin part (0.625, 0.625, 1.875) .. (1.375, 1.375, 2.125)"), std::string::npos)
         << e.what();
+  }
+}
+
+// Through the real stage-1 chain (hf::shapes + find_features + make_surface_domain).
+TEST(PrimitiveMeshReal, TorusGenusAndSphere) {
+  GridOptions o;
+  DomainOptions d;
+  {
+    const SurfaceMesh torus = shapes::torus(Vec3(0, 0, 0), 2.0, 0.8, 48, 24);
+    const FeatureGraph g = find_features(torus);
+    const double h = resolve_cell_size(o, bounding_box(torus));
+    d.voxel_size_world = h / 2;
+    d.band_width_world = 3 * h;
+    const auto domain = make_surface_domain(torus, g, d);
+    const PrimitiveMesh p = build_primitive_mesh(*domain, {1, 0, 1}, o);
+    expect_valid_primitive(p);
+    EXPECT_EQ(p.report.found.genus, 1);
+    EXPECT_EQ(p.report.boundary_euler_characteristic, 0);
+    try {
+      build_primitive_mesh(*domain, {1, 0, 0}, o);
+      FAIL() << "expected TopologyError";
+    } catch (const TopologyError& e) {
+      EXPECT_NE(std::string(e.what()).find("genus 1 (domain: 0)"), std::string::npos) << e.what();
+    }
+  }
+  {
+    const SurfaceMesh sphere = shapes::sphere(Vec3(0, 0, 0), 1.0, 3);
+    const FeatureGraph g = find_features(sphere);
+    const double h = resolve_cell_size(o, bounding_box(sphere));
+    d.voxel_size_world = h / 2;
+    d.band_width_world = 3 * h;
+    const auto domain = make_surface_domain(sphere, g, d);
+    PrimitiveMesh p = build_primitive_mesh(*domain, {1, 0, 0}, o);
+    expect_valid_primitive(p);
+    // No curves: one region, every boundary node on patch 0.
+    const CharacteristicNodes c = select_characteristic_nodes(p.mesh, *domain, sphere, g);
+    EXPECT_TRUE(c.paths.empty());
+    EXPECT_TRUE(c.report.ok());
+    EXPECT_EQ(c.report.regions, 1);
+    int surface = 0;
+    for (const auto& k : p.mesh.constraints)
+      if (k.role == NodeRole::Surface) {
+        ++surface;
+        EXPECT_EQ(k.id, 0);
+      }
+    EXPECT_EQ(surface, c.report.boundary_nodes);
   }
 }
