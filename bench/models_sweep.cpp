@@ -1,0 +1,299 @@
+// End-to-end sweep over the third-party models (HEXFORGE_SHARED_DIR/bench/models, or --models DIR):
+// every model runs load_domain_surface + run_pipeline with default options in its own forked child
+// under a wall-clock limit, and gives one table row: input, boundary description, primitive mesh (or
+// the topology error), paths, boundary element Types before and after enveloping, final quality,
+// constraint violation, Hausdorff distance, time. A timeout, a crash or any exception is a row too.
+//
+//   bench_models_sweep [--csv out.csv] [--time-limit 300] [--threads 1] [--models DIR] [filter...]
+//
+// filter: substrings of file names; a model runs if it matches any (all run when none is given).
+// --threads: passed to PipelineOptions::threads (default 1: the bench machine is shared).
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "src/common/errors.hpp"
+#include "src/pipeline/pipeline.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Columns, in table and CSV order. The child sends "key\tvalue" lines as each becomes known, so a
+// row keeps what was learned before a timeout or crash.
+const std::vector<std::pair<std::string, int>> kColumns = {
+    {"model", 34},      {"tris", 7},       {"check", 5},      {"curves", 6},     {"junct", 5},
+    {"patches", 7},     {"prim_hexes", 10}, {"path_fail", 9},  {"types_prim", 22}, {"types_final", 22},
+    {"hexes", 7},       {"minSJ", 7},      {"meanSJ", 7},     {"inverted", 8},   {"max_viol", 9},
+    {"hausdorff", 9},   {"seconds", 8},    {"status", 0},
+};
+
+std::string clean(std::string s, size_t max_length) {
+  for (char& c : s)
+    if (c == '\t' || c == '\n' || c == '\r') c = ' ';
+  if (s.size() > max_length) s = s.substr(0, max_length - 3) + "...";
+  return s;
+}
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::string types_text(const hf::TypeCounts& t) {
+  return std::to_string(t.type0) + "/" + std::to_string(t.type1) + "/" + std::to_string(t.type2) + "/" +
+         std::to_string(t.type3);
+}
+
+void send(int fd, const std::string& key, const std::string& value) {
+  const std::string line = key + "\t" + clean(value, 400) + "\n";
+  size_t off = 0;
+  while (off < line.size()) {
+    const ssize_t n = write(fd, line.data() + off, line.size() - off);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    off += static_cast<size_t>(n);
+  }
+}
+
+// The child: runs one model, reports fields on fd, exits 0 (a caught error is still exit 0).
+int run_model(const std::string& path, int threads, int fd) {
+  using namespace hf;
+  std::string stage = "load";
+  try {
+    PipelineOptions options;
+    options.threads = threads;
+    SurfaceMesh surface = load_domain_surface(path, options.read);
+    send(fd, "tris", std::to_string(surface.triangles.size()));
+
+    // Boundary description up front, so the row has it even if a later stage throws.
+    stage = "check";
+    send(fd, "stage", stage);
+    SurfaceMesh checked = surface;
+    const SurfaceReport sr = check_surface(checked, options.check);
+    send(fd, "check", sr.ok() ? "ok" : "err");
+    if (!sr.ok()) {
+      send(fd, "status", "check: " + sr.text());
+      return 0;
+    }
+    stage = "features";
+    send(fd, "stage", stage);
+    const FeatureGraph fg = find_features(checked, options.features);
+    send(fd, "curves", std::to_string(fg.curves.size()));
+    send(fd, "junct", std::to_string(fg.junctions.size()));
+    send(fd, "patches", std::to_string(fg.patch_count));
+
+    stage = "pipeline";
+    const ProgressFn progress = [&](std::string_view s, double, std::string_view) {
+      if (s != stage) {
+        stage = std::string(s);
+        send(fd, "stage", stage);
+      }
+    };
+    const PipelineResult r = run_pipeline(std::move(surface), options, progress);
+    send(fd, "prim_hexes", std::to_string(r.primitive_report.cells_kept));
+    send(fd, "path_fail", std::to_string(r.path_report.failures.size()));
+    if (!r.path_report.failures.empty()) {
+      std::map<std::string, int> kinds;
+      for (const auto& f : r.path_report.failures) ++kinds[to_string(f.kind)];
+      std::string k;
+      for (const auto& [name, n] : kinds) k += (k.empty() ? "" : ",") + name + "x" + std::to_string(n);
+      send(fd, "path_kinds", k);
+      send(fd, "path_first", r.path_report.failures.front().message);
+    }
+    send(fd, "types_prim", types_text(r.envelope_report.types_primitive));
+    send(fd, "types_final", types_text(r.envelope_report.types_final));
+    send(fd, "hexes", std::to_string(r.mesh.hex_count()));
+    send(fd, "minSJ", fmt("%.4f", r.quality.scaled_jacobian.min));
+    send(fd, "meanSJ", fmt("%.4f", r.quality.scaled_jacobian.mean));
+    send(fd, "inverted", std::to_string(r.quality.nonpositive_scaled_jacobian));
+    send(fd, "max_viol", fmt("%.2e", r.smoothing_report.max_violation_relative));
+    send(fd, "hausdorff", fmt("%.2e", r.fidelity.hausdorff_relative));
+    send(fd, "status", r.smoothing_report.converged ? "ok" : "ok (smoothing: " + r.smoothing_report.reason + ")");
+  } catch (const TopologyError& e) {
+    send(fd, "prim_hexes", "topology");
+    send(fd, "status", "TopologyError at " + stage + ": " + e.what());
+  } catch (const InputError& e) {
+    send(fd, "status", "InputError at " + stage + ": " + e.what());
+  } catch (const OptionError& e) {
+    send(fd, "status", "OptionError at " + stage + ": " + e.what());
+  } catch (const InvariantError& e) {
+    send(fd, "status", "InvariantError at " + stage + ": " + e.what());
+  } catch (const std::exception& e) {
+    send(fd, "status", std::string("exception at ") + stage + ": " + e.what());
+  }
+  return 0;
+}
+
+struct Row {
+  std::map<std::string, std::string> field;
+  std::string get(const std::string& k) const {
+    const auto it = field.find(k);
+    return it == field.end() ? "-" : it->second;
+  }
+};
+
+Row run_forked(const std::string& path, int threads, int time_limit_seconds) {
+  Row row;
+  int fds[2];
+  if (pipe(fds) != 0) {
+    row.field["status"] = std::string("pipe failed: ") + std::strerror(errno);
+    return row;
+  }
+  std::fflush(stdout);
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid < 0) {
+    row.field["status"] = std::string("fork failed: ") + std::strerror(errno);
+    return row;
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    if (time_limit_seconds > 0) alarm(static_cast<unsigned>(time_limit_seconds));  // default action: terminate
+    const int rc = run_model(path, threads, fds[1]);
+    close(fds[1]);
+    _exit(rc);
+  }
+  close(fds[1]);
+  std::string buffer;
+  char chunk[4096];
+  for (;;) {
+    const ssize_t n = read(fds[0], chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    buffer.append(chunk, static_cast<size_t>(n));
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  size_t start = 0;
+  while (start < buffer.size()) {
+    const size_t end = buffer.find('\n', start);
+    if (end == std::string::npos) break;
+    const std::string line = buffer.substr(start, end - start);
+    const size_t tab = line.find('\t');
+    if (tab != std::string::npos) row.field[line.substr(0, tab)] = line.substr(tab + 1);
+    start = end + 1;
+  }
+  row.field["seconds"] = fmt("%.1f", seconds);
+  const std::string stage = row.get("stage");
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    row.field["status"] = sig == SIGALRM ? "timeout after " + std::to_string(time_limit_seconds) + " s in " + stage
+                                         : std::string("killed by signal ") + strsignal(sig) + " in " + stage;
+  } else if (row.field.count("status") == 0) {
+    row.field["status"] = "child exited " + std::to_string(WEXITSTATUS(status)) + " without a result in " + stage;
+  }
+  return row;
+}
+
+std::string csv_quote(const std::string& s) {
+  if (s.find_first_of(",\"") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+bool is_model_file(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".off" || ext == ".obj" || ext == ".stl" || ext == ".ply" || ext == ".vtu" || ext == ".inp";
+}
+
+int usage(const char* argv0) {
+  std::fprintf(stderr, "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--models DIR] [filter...]\n",
+               argv0);
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string models_dir = std::string(HEXFORGE_SHARED_DIR) + "/bench/models";
+  std::string csv_path;
+  int time_limit = 300, threads = 1;
+  std::vector<std::string> filters;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--csv" && has_value) csv_path = argv[++i];
+    else if (a == "--time-limit" && has_value) time_limit = std::atoi(argv[++i]);
+    else if (a == "--threads" && has_value) threads = std::atoi(argv[++i]);
+    else if (a == "--models" && has_value) models_dir = argv[++i];
+    else if (a == "-h" || a == "--help" || a.rfind("--", 0) == 0) return usage(argv[0]);
+    else filters.push_back(a);
+  }
+  std::error_code ec;
+  if (!fs::is_directory(models_dir, ec)) {
+    std::fprintf(stderr, "no models folder: %s\n", models_dir.c_str());
+    return 1;
+  }
+  std::vector<fs::path> models;
+  for (const auto& entry : fs::directory_iterator(models_dir)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string name = entry.path().filename().string();
+    if (!filters.empty() && std::none_of(filters.begin(), filters.end(),
+                                         [&](const std::string& f) { return name.find(f) != std::string::npos; }))
+      continue;
+    if (!is_model_file(entry.path())) {
+      std::printf("# not a model file, not run: %s\n", name.c_str());
+      continue;
+    }
+    models.push_back(entry.path());
+  }
+  std::sort(models.begin(), models.end());
+  std::printf("# %zu model(s) from %s, time limit %d s each, %d thread(s); types = type0/type1/type2/type3\n",
+              models.size(), models_dir.c_str(), time_limit, threads);
+
+  std::FILE* csv = nullptr;
+  if (!csv_path.empty()) {
+    csv = std::fopen(csv_path.c_str(), "w");
+    if (!csv) {
+      std::fprintf(stderr, "cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
+      return 1;
+    }
+    for (size_t c = 0; c < kColumns.size(); ++c) std::fprintf(csv, "%s%s", c ? "," : "", kColumns[c].first.c_str());
+    std::fprintf(csv, ",stage,path_kinds,path_first\n");
+  }
+  for (const auto& [name, width] : kColumns) std::printf("%-*s ", width, name.c_str());
+  std::printf("\n");
+  std::fflush(stdout);
+
+  int ok = 0;
+  for (const fs::path& m : models) {
+    Row row = run_forked(m.string(), threads, time_limit);
+    row.field["model"] = m.filename().string();
+    if (row.get("status").rfind("ok", 0) == 0) ++ok;
+    for (const auto& [name, width] : kColumns) {
+      const std::string v = name == "status" ? clean(row.get(name), 160) : row.get(name);
+      std::printf("%-*s ", width, v.c_str());
+    }
+    std::printf("\n");
+    std::fflush(stdout);
+    if (csv) {
+      for (size_t c = 0; c < kColumns.size(); ++c)
+        std::fprintf(csv, "%s%s", c ? "," : "", csv_quote(row.get(kColumns[c].first)).c_str());
+      std::fprintf(csv, ",%s,%s,%s\n", csv_quote(row.get("stage")).c_str(), csv_quote(row.get("path_kinds")).c_str(),
+                   csv_quote(row.get("path_first")).c_str());
+      std::fflush(csv);
+    }
+  }
+  std::printf("# %d of %zu model(s) ran to the end\n", ok, models.size());
+  if (csv) std::fclose(csv);
+  return 0;
+}
