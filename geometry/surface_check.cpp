@@ -583,7 +583,10 @@ SurfaceReport check_surface(SurfaceMesh& s, const CheckOptions& opts) {
     int up = 0, down = 0;
     for (const HalfEdge* h = b; h != e; ++h) (h->upward ? up : down) += 1;
     const int repeated = (up > 1) + (down > 1);
-    for (int k = 0; k < repeated; ++k) orient.add_edge(tris(), lo, hi, mid);
+    if (repeated > 0) {
+      orient.add_edge(tris(), lo, hi, mid);  // one place per edge, counting each repeated direction
+      orient.add_count(static_cast<std::size_t>(repeated - 1));
+    }
     const Triangle& t0 = s.triangles[static_cast<std::size_t>(b->tri)];
     for (const HalfEdge* h = b + 1; h != e; ++h) {
       const Triangle& th = s.triangles[static_cast<std::size_t>(h->tri)];

@@ -273,6 +273,9 @@ SurfaceFormat surface_format_of(const std::string& path) {
 SurfaceMesh parse_surface(std::string_view bytes, SurfaceFormat format, const std::string& name,
                           const ReadOptions& opts) {
   check_options(opts);
+  // Windows tools sometimes start text files with a UTF-8 byte-order mark.
+  if ((format == SurfaceFormat::obj || format == SurfaceFormat::off) && bytes.substr(0, 3) == "\xEF\xBB\xBF")
+    bytes.remove_prefix(3);
   SurfaceMesh s;
   detail::PolygonLog polygons;
   switch (format) {

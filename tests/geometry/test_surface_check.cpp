@@ -145,8 +145,9 @@ TEST(SurfaceCheck, TwoCubesSharingAnEdge) {
   const int a = vertex_at(s, Vec3(1, 1, 0)), b = vertex_at(s, Vec3(1, 1, 1));
   EXPECT_EQ(d->places[0].edge, (std::array<int, 2>{std::min(a, b), std::max(a, b)}));
   EXPECT_EQ(d->places[0].vertex, -1);
-  // Each cube traverses the edge once each way: both directed half-edges are repeated.
+  // Each cube traverses the edge once each way: both directed half-edges are repeated (one place).
   EXPECT_EQ(r.count(DefectKind::inconsistent_orientation), 2u);
+  EXPECT_EQ(r.find(DefectKind::inconsistent_orientation)->places.size(), 1u);
   EXPECT_EQ(r.topology.shells.size(), 1u);  // edge-connected
 }
 

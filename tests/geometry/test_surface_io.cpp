@@ -175,6 +175,13 @@ TEST(ObjReader, NegativeIndicesQuadsSlashesAndIgnoredStatements) {
   EXPECT_EQ(s.vertices[4], Vec3(0.5, 0.5, 1));
 }
 
+TEST(ObjReader, ByteOrderMarkIsSkipped) {
+  SurfaceMesh s = parse_surface("\xEF\xBB\xBFv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", SurfaceFormat::obj, "bom.obj");
+  EXPECT_EQ(s.triangles.size(), 1u);
+  SurfaceMesh o = parse_surface("\xEF\xBB\xBFOFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", SurfaceFormat::off, "bom.off");
+  EXPECT_EQ(o.triangles.size(), 1u);
+}
+
 TEST(ObjReader, ErrorsNameTheLine) {
   expect_input_error([] { parse_surface("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", SurfaceFormat::obj, "o.obj"); },
                      {"o.obj", "line 4", "out of range"});
