@@ -4,10 +4,12 @@
 // the topology error), paths, boundary element Types before and after enveloping, final quality,
 // constraint violation, Hausdorff distance, time. A timeout, a crash or any exception is a row too.
 //
-//   bench_models_sweep [--csv out.csv] [--time-limit 300] [--threads 1] [--models DIR] [filter...]
+//   bench_models_sweep [--csv out.csv] [--time-limit 300] [--threads 1] [--cells-along N] [--models DIR]
+//                      [filter...]
 //
 // filter: substrings of file names; a model runs if it matches any (all run when none is given).
 // --threads: passed to PipelineOptions::threads (default 1: the bench machine is shared).
+// --cells-along: GridOptions::cells_along_longest (default: not set, the pipeline's default grid).
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -70,12 +72,13 @@ void send(int fd, const std::string& key, const std::string& value) {
 }
 
 // The child: runs one model, reports fields on fd, exits 0 (a caught error is still exit 0).
-int run_model(const std::string& path, int threads, int fd) {
+int run_model(const std::string& path, int threads, int cells_along, int fd) {
   using namespace hf;
   std::string stage = "load";
   try {
     PipelineOptions options;
     options.threads = threads;
+    options.grid.cells_along_longest = cells_along;
     SurfaceMesh surface = load_domain_surface(path, options.read);
     send(fd, "tris", std::to_string(surface.triangles.size()));
 
@@ -96,12 +99,21 @@ int run_model(const std::string& path, int threads, int fd) {
     send(fd, "junct", std::to_string(fg.junctions.size()));
     send(fd, "patches", std::to_string(fg.patch_count));
 
+    // Seconds spent in each progress stage, re-sent at every change so a timeout still shows where
+    // the time went.
     stage = "pipeline";
+    std::string times;
+    auto stage_start = std::chrono::steady_clock::now();
     const ProgressFn progress = [&](std::string_view s, double, std::string_view) {
-      if (s != stage) {
-        stage = std::string(s);
-        send(fd, "stage", stage);
-      }
+      if (s == stage) return;
+      const auto now = std::chrono::steady_clock::now();
+      if (stage != "pipeline")
+        times += (times.empty() ? "" : " ") + stage + "=" +
+                 fmt("%.1f", std::chrono::duration<double>(now - stage_start).count());
+      stage_start = now;
+      stage = std::string(s);
+      send(fd, "stage", stage);
+      send(fd, "stage_seconds", times);
     };
     const PipelineResult r = run_pipeline(std::move(surface), options, progress);
     send(fd, "prim_hexes", std::to_string(r.primitive_report.cells_kept));
@@ -146,7 +158,7 @@ struct Row {
   }
 };
 
-Row run_forked(const std::string& path, int threads, int time_limit_seconds) {
+Row run_forked(const std::string& path, int threads, int cells_along, int time_limit_seconds) {
   Row row;
   int fds[2];
   if (pipe(fds) != 0) {
@@ -163,7 +175,7 @@ Row run_forked(const std::string& path, int threads, int time_limit_seconds) {
   if (pid == 0) {
     close(fds[0]);
     if (time_limit_seconds > 0) alarm(static_cast<unsigned>(time_limit_seconds));  // default action: terminate
-    const int rc = run_model(path, threads, fds[1]);
+    const int rc = run_model(path, threads, cells_along, fds[1]);
     close(fds[1]);
     _exit(rc);
   }
@@ -216,7 +228,7 @@ bool is_model_file(const fs::path& p) {
 }
 
 int usage(const char* argv0) {
-  std::fprintf(stderr, "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--models DIR] [filter...]\n",
+  std::fprintf(stderr, "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--cells-along N] [--models DIR] [filter...]\n",
                argv0);
   return 2;
 }
@@ -226,7 +238,7 @@ int usage(const char* argv0) {
 int main(int argc, char** argv) {
   std::string models_dir = std::string(HEXFORGE_SHARED_DIR) + "/bench/models";
   std::string csv_path;
-  int time_limit = 300, threads = 1;
+  int time_limit = 300, threads = 1, cells_along = 0;
   std::vector<std::string> filters;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -234,6 +246,7 @@ int main(int argc, char** argv) {
     if (a == "--csv" && has_value) csv_path = argv[++i];
     else if (a == "--time-limit" && has_value) time_limit = std::atoi(argv[++i]);
     else if (a == "--threads" && has_value) threads = std::atoi(argv[++i]);
+    else if (a == "--cells-along" && has_value) cells_along = std::atoi(argv[++i]);
     else if (a == "--models" && has_value) models_dir = argv[++i];
     else if (a == "-h" || a == "--help" || a.rfind("--", 0) == 0) return usage(argv[0]);
     else filters.push_back(a);
@@ -257,8 +270,9 @@ int main(int argc, char** argv) {
     models.push_back(entry.path());
   }
   std::sort(models.begin(), models.end());
-  std::printf("# %zu model(s) from %s, time limit %d s each, %d thread(s); types = type0/type1/type2/type3\n",
-              models.size(), models_dir.c_str(), time_limit, threads);
+  std::printf("# %zu model(s) from %s, time limit %d s each, %d thread(s), grid %s; types = type0/type1/type2/type3\n",
+              models.size(), models_dir.c_str(), time_limit, threads,
+              cells_along > 0 ? (std::to_string(cells_along) + " cells along the longest side").c_str() : "default");
 
   std::FILE* csv = nullptr;
   if (!csv_path.empty()) {
@@ -268,7 +282,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     for (size_t c = 0; c < kColumns.size(); ++c) std::fprintf(csv, "%s%s", c ? "," : "", kColumns[c].first.c_str());
-    std::fprintf(csv, ",stage,path_kinds,path_first\n");
+    std::fprintf(csv, ",stage,stage_seconds,path_kinds,path_first\n");
   }
   for (const auto& [name, width] : kColumns) std::printf("%-*s ", width, name.c_str());
   std::printf("\n");
@@ -276,7 +290,7 @@ int main(int argc, char** argv) {
 
   int ok = 0;
   for (const fs::path& m : models) {
-    Row row = run_forked(m.string(), threads, time_limit);
+    Row row = run_forked(m.string(), threads, cells_along, time_limit);
     row.field["model"] = m.filename().string();
     if (row.get("status").rfind("ok", 0) == 0) ++ok;
     for (const auto& [name, width] : kColumns) {
@@ -288,8 +302,9 @@ int main(int argc, char** argv) {
     if (csv) {
       for (size_t c = 0; c < kColumns.size(); ++c)
         std::fprintf(csv, "%s%s", c ? "," : "", csv_quote(row.get(kColumns[c].first)).c_str());
-      std::fprintf(csv, ",%s,%s,%s\n", csv_quote(row.get("stage")).c_str(), csv_quote(row.get("path_kinds")).c_str(),
-                   csv_quote(row.get("path_first")).c_str());
+      for (const char* key : {"stage", "stage_seconds", "path_kinds", "path_first"})
+        std::fprintf(csv, ",%s", csv_quote(row.get(key)).c_str());
+      std::fprintf(csv, "\n");
       std::fflush(csv);
     }
   }
