@@ -283,6 +283,7 @@ int main(int argc, char** argv) {
     }
     for (size_t c = 0; c < kColumns.size(); ++c) std::fprintf(csv, "%s%s", c ? "," : "", kColumns[c].first.c_str());
     std::fprintf(csv, ",stage,stage_seconds,path_kinds,path_first\n");
+    std::fflush(csv);
   }
   for (const auto& [name, width] : kColumns) std::printf("%-*s ", width, name.c_str());
   std::printf("\n");
