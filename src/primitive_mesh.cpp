@@ -155,15 +155,18 @@ void classify(const Classifier& c, int threads, std::vector<std::uint8_t>& state
             if (s > 0.0 && lb > 0.0) {
               ++local_sdf;  // centre surely outside: never kept
             } else if (s < 0.0 && lb > r_gap) {
-              ++local_sdf;  // the enlarged cell lies in a ball inside the solid
-              st |= kKept;
+              // The enlarged cell lies in a ball that misses the surface. The field's sign cannot
+              // be trusted there: OpenVDB's meshToVolume calls every region not reachable from
+              // outside interior, so a closed cavity would be filled. The exact test decides.
+              ++local_sdf;
+              if (c.domain.inside(centre)) st |= kKept;
+              else st = 0;
             } else {
               ++local_exact;
               const Vec3 lo = c.cell_lo(i, j, k) - Vec3::Constant(c.gap_world);
               const Vec3 hi = lo + Vec3::Constant(h + 2.0 * c.gap_world);
               if (!c.domain.box_intersects_surface(lo, hi)) {
-                const bool inside = (s < 0.0 && lb > 0.0) || c.domain.inside(centre);
-                if (inside) st |= kKept;
+                if (c.domain.inside(centre)) st |= kKept;
               }
             }
             state[c.lat.cell(i, j, k)] = st;
