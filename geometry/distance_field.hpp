@@ -7,6 +7,11 @@
 // most sqrt(3)/2 voxel (error_world()) wherever |distance| <= band_width_world(). Farther away the
 // sign is still right (the interior is flood-filled with negative background) and the magnitude is
 // at least band_width_world() - error_world().
+//
+// Cavities and nested bodies are right: OpenVDB alone floods the sign from outside, which would make
+// a cavity negative, so the shells (vertex-connected triangle sets) are grouped by how many other
+// shells contain them and the level sets composed (depth 0 minus depth 1, union depth 2, ...).
+// The surface must be closed with non-crossing shells (what the input check guarantees).
 #include <cstddef>
 #include <memory>
 

@@ -143,6 +143,45 @@ TEST(DistanceFieldTest, SignBeyondTheBand) {
   EXPECT_GT(f.active_voxel_count(), 0u);
 }
 
+TEST(DistanceFieldTest, CavityIsOutside) {
+  // A box with a box-shaped cavity (an inverted inner shell): the cavity is not part of the solid.
+  SurfaceMesh s = fs::grid_box({0, 0, 0}, {10, 10, 10}, 1);
+  SurfaceMesh inner = fs::grid_box({3, 3, 3}, {7, 7, 7}, 2);
+  const int offset = static_cast<int>(s.vertices.size());
+  for (const auto& v : inner.vertices) s.vertices.push_back(v);
+  for (const auto& t : inner.triangles) s.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
+  FeatureGraph g = find_features(s);
+  EXPECT_EQ(g.patch_count, 12);
+  auto dom = make_surface_domain(s, g, {0.2, 0.6});
+  const double err = dom->distance_error_world();
+  EXPECT_GT(dom->signed_distance({5, 5, 5}), 0.6 - err);    // middle of the cavity
+  EXPECT_NEAR(dom->signed_distance({5, 5, 3.4}), 0.4, err);  // in the cavity, 0.4 above its floor
+  EXPECT_LT(dom->signed_distance({1.5, 5, 5}), -(0.6 - err));  // in the wall
+  EXPECT_FALSE(dom->inside({5, 5, 5}));
+  EXPECT_TRUE(dom->inside({1.5, 5, 5}));
+  check_sdf(s, 0.2, 0.6, 4);
+}
+
+TEST(DistanceFieldTest, BodyInsideACavity) {
+  // A ball floating in the cavity of a hollow box: depth 0 box, depth 1 cavity, depth 2 ball.
+  SurfaceMesh s = fs::grid_box({0, 0, 0}, {10, 10, 10}, 1);
+  auto append = [&](const SurfaceMesh& m, bool flip) {
+    const int offset = static_cast<int>(s.vertices.size());
+    for (const auto& v : m.vertices) s.vertices.push_back(v);
+    for (const auto& t : m.triangles)
+      s.triangles.push_back(flip ? Triangle{t[0] + offset, t[2] + offset, t[1] + offset}
+                                 : Triangle{t[0] + offset, t[1] + offset, t[2] + offset});
+  };
+  append(fs::grid_box({2, 2, 2}, {8, 8, 8}, 1), true);
+  append(fs::sphere({5, 5, 5}, 1.5, 2), false);
+  DistanceField f(s, {0.2, 0.6});
+  EXPECT_LT(f.signed_distance({5, 5, 5}), -(0.6 - f.error_world()));  // centre of the ball: solid
+  EXPECT_GT(f.signed_distance({5, 5, 7.5}), 0.6 - f.error_world());   // cavity between ball and wall
+  EXPECT_LT(f.signed_distance({1, 5, 5}), -(0.6 - f.error_world()));  // outer wall
+  EXPECT_GT(f.signed_distance({-1, 5, 5}), 0.6 - f.error_world());    // outside
+  check_sdf(s, 0.2, 0.6, 5);
+}
+
 TEST(DistanceFieldTest, BadOptionsThrow) {
   SurfaceMesh s = fs::grid_box({0, 0, 0}, {1, 1, 1}, 1);
   EXPECT_THROW(DistanceField(s, {0.0, 1.0}), OptionError);
