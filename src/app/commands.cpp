@@ -37,6 +37,17 @@ void print_quality(const QualitySummary& q) {
               q.degenerate);
 }
 
+// Curves without a path or patches without their region make the constraints wrong: say so loudly.
+void warn_about_feature_capture(const PipelineResult& r) {
+  const auto& failures = r.path_report.failures;
+  if (failures.empty()) return;
+  std::fprintf(stderr, "hexforge: WARNING: %zu characteristic-curve/patch capture failure(s) at cell size %.4g; "
+                       "the mesh may not follow these features (try a smaller --cell-size or more --cells):\n",
+               failures.size(), r.grid.cell_size_world);
+  for (size_t i = 0; i < failures.size() && i < 5; ++i)
+    std::fprintf(stderr, "  - %s\n", failures[i].message.c_str());
+}
+
 }  // namespace
 
 void Commands::add_to(CLI::App& app) {
@@ -122,6 +133,7 @@ int Commands::run_mesh() {
   write_mesh(output_, result.mesh, write);
   if (!report_path_.empty()) write_text_file_atomic(report_path_, pipeline_report_json(result, resolve_options(options)));
   std::cout << pipeline_summary_table(result) << "written: " << output_ << "\n";
+  warn_about_feature_capture(result);
   if (result.quality.nonpositive_scaled_jacobian > 0) {
     std::fprintf(stderr,
                  "hexforge: WARNING: %d hex(es) have a non-positive scaled Jacobian (inverted or flat); "
@@ -177,6 +189,7 @@ int Commands::run_scenario_command() {
     write_text_file_atomic(out_dir_ + "/" + scenario.name + ".json",
                            pipeline_report_json(*outcome.result, resolve_options(options)));
   }
+  outcome.result.reset();  // the table needs the figures only
   std::cout << regression_table({outcome});
   for (const auto& f : outcome.failures) std::cout << "  FAIL: " << f << "\n";
   return outcome.passed ? kOk : kBelowQuality;
