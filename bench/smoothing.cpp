@@ -6,7 +6,7 @@
 //   bench_smoothing --sizes 10000,1000000 --presets default,local [--verbose] [--threads 2]
 //   overrides for studies: --xi0 X, --eps E (untangle epsilon), --jitter J (cells), --free-layers K,
 //   --ftol F (function tolerance), --growth G (xi factor), --cg N (CGNR iterations per step),
-//   --summaries (print Ceres' full report of every minimisation)
+//   --summaries (print Ceres' full report of every minimisation), --newton N (local: iterations per node)
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -51,7 +52,7 @@ double rss_mb_now() {
 
 struct Overrides {
   double xi0 = 0.0, eps = 0.0, jitter = 0.1, ftol = 0.0, growth = 0.0;
-  int free_layers = -100, threads = 1, cg = 0;
+  int free_layers = -100, threads = 1, cg = 0, newton = 0;
   bool summaries = false;
 };
 
@@ -69,6 +70,7 @@ void run_case(const std::string& preset, long target_hexes, const Overrides& ov,
   if (ov.growth > 0) options.penalty_growth = ov.growth;
   if (ov.cg > 0) options.max_linear_iterations = ov.cg;
   options.keep_solver_summaries = ov.summaries;
+  if (ov.newton > 0) options.local_newton_iterations = ov.newton;
   const double rss_before = rss_mb_now();
   rusage before{};
   getrusage(RUSAGE_SELF, &before);
@@ -96,7 +98,16 @@ void run_case(const std::string& preset, long target_hexes, const Overrides& ov,
                   s.inverted_hexes, s.objective, s.termination.c_str());
     for (const auto& s : r.steps)
       for (const auto& text : s.solver_summaries) std::printf("%s\n", text.c_str());
-    std::printf("    %s; snapped %d; residual blocks %d\n", r.reason.c_str(), r.snapped_nodes, r.residual_blocks);
+    // FNV-1a over the final positions: equal hashes = bitwise-equal meshes (determinism checks).
+    unsigned long long hash = 1469598103934665603ull;
+    for (const auto& p : mesh.positions)
+      for (int k = 0; k < 3; ++k) {
+        unsigned long long bits;
+        std::memcpy(&bits, &p[k], sizeof bits);
+        hash = (hash ^ bits) * 1099511628211ull;
+      }
+    std::printf("    %s; snapped %d; residual blocks %d; positions hash %016llx\n", r.reason.c_str(), r.snapped_nodes,
+                r.residual_blocks, hash);
   }
   std::fflush(stdout);
 }
@@ -123,10 +134,11 @@ int main(int argc, char** argv) {
     else if (a == "--growth" && i + 1 < argc) ov.growth = std::atof(argv[++i]);
     else if (a == "--cg" && i + 1 < argc) ov.cg = std::atoi(argv[++i]);
     else if (a == "--summaries") ov.summaries = true;
+    else if (a == "--newton" && i + 1 < argc) ov.newton = std::atoi(argv[++i]);
     else if (a == "--free-layers" && i + 1 < argc) ov.free_layers = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--sizes N,N] [--presets a,b] [--threads T] [--xi0 X] [--eps E] [--jitter J]"
-                   " [--free-layers K] [--ftol F] [--growth G] [--cg N] [--summaries] [--verbose]\n", argv[0]);
+                   " [--free-layers K] [--ftol F] [--growth G] [--cg N] [--newton N] [--summaries] [--verbose]\n", argv[0]);
       return 2;
     }
   }

@@ -149,7 +149,9 @@ class GlobalSolver final : public StepSolver {
     o.max_num_iterations = options_.max_iterations_per_step;
     o.function_tolerance = options_.function_tolerance;
     o.max_solver_time_in_seconds = options_.max_seconds_per_step;
-    o.num_threads = options_.num_threads;
+    // Single-threaded on purpose: Ceres 2.1 sums the cost and gradient of parallel evaluations in
+    // thread-scheduling order, so more threads would make the mesh depend on the thread count.
+    o.num_threads = 1;
     o.logging_type = ceres::SILENT;
     o.minimizer_progress_to_stdout = false;
     IterationWatch watch(progress_, delta > 0.0 ? &mesh_ : nullptr, setup_);

@@ -110,6 +110,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
       if (!o.summary.empty()) r.solver_summaries.push_back(o.summary);
     };
     if (options.method == SmoothingMethod::Laplacian) {
+      r.xi = 0.0;
       r.objective_kind = "laplacian";
       add(solver->solve(r.xi, 0.0));
     } else {

@@ -59,7 +59,10 @@ struct SmoothingOptions {
   SmoothingObjective objective = SmoothingObjective::Oddy;  // phi, summed over hex corners
   SmoothingMinimizer minimizer = SmoothingMinimizer::LevenbergMarquardt;  // global method only
   SmoothingLinearSolver linear_solver = SmoothingLinearSolver::Cgnr;  // trust-region minimizers only
-  int num_threads = 1;  // evaluation threads (global) or node workers (local, Laplacian); >= 1
+  // Worker threads of the local and Laplacian methods (results do not depend on it); >= 1. The
+  // global method runs Ceres single-threaded: Ceres 2.1 sums parallel evaluations in scheduling
+  // order, which would make the mesh depend on the thread count.
+  int num_threads = 1;
   // Nodes at most this many hex edges away from a boundary or constrained node are optimised; the
   // rest keep their positions (deep primitive cells are already cubes). Negative: every node.
   // Nodes of inverted hexes are always optimised.
@@ -95,9 +98,13 @@ std::vector<std::string> smoothing_preset_names();
 // One penalty step. Distances relative to L (SmoothingReport::mean_edge_length_world).
 struct SmoothingStepReport {
   int step = 0;
-  double xi = 0.0;
-  std::string objective_kind;  // "untangle+oddy", "oddy", "condition", "laplacian", ...
-  double objective = 0.0;      // phi at the end of the step (pure metric; inf if a corner is inverted)
+  double xi = 0.0;  // penalty constant of this step (0 for the Laplacian method, which projects)
+  // What was minimised: "oddy" / "condition" (pure metric), "untangle+oddy" / "untangle+condition"
+  // (regularised first, then pure), "untangle" (still tangled after untangle_max_rounds), "laplacian".
+  std::string objective_kind;
+  // phi at the end of the step: the pure metric summed over the corners that have a free node
+  // (inf while a corner is inverted).
+  double objective = 0.0;
   double max_violation_relative = 0.0;   // max |X_k - Y_k| / L over constrained nodes
   double mean_violation_relative = 0.0;  // mean of the same
   double min_scaled_jacobian = 0.0;   // Verdict hex scaled Jacobian (8 corners + centre), min over hexes

@@ -218,7 +218,7 @@ void penalty_residual(const Domain& domain, const NodeConstraint& c, const doubl
 
 void parallel_for(int begin, int end, int threads, const std::function<void(int)>& body) {
   const int n = end - begin;
-  const int t = std::max(1, std::min(threads, n / 64));
+  const int t = std::max(1, std::min(threads, n / 16));  // at least 16 items per thread
   if (t <= 1) {
     for (int i = begin; i < end; ++i) body(i);
     return;

@@ -145,24 +145,33 @@ TEST(Smoothing, OnlyNodesNearTheBoundaryMove) {
 }
 
 TEST(Smoothing, LocalMethodDoesNotDependOnThreadCount) {
+  // Big enough that a colour holds more than 32 nodes (parallel_for then really uses threads);
+  // a few sweeps suffice to compare.
   SmoothingOptions o = smoothing_preset("local");
-  HexMesh a = test::pillowed_block(3), b = a;
+  o.penalty_steps = 2;
+  o.max_iterations_per_step = 3;
+  HexMesh a = test::pillowed_block(5), b = a;
   test::jitter_nodes(a, 0.05);
   test::jitter_nodes(b, 0.05);
-  const auto box = test::pillowed_block_domain(3);
+  const auto box = test::pillowed_block_domain(5);
   o.num_threads = 1;
   smooth_mesh(a, box, o);
   o.num_threads = 3;
   smooth_mesh(b, box, o);
+  EXPECT_NE(a.positions, test::pillowed_block(5).positions);  // it did move
   ASSERT_EQ(a.node_count(), b.node_count());
   for (int v = 0; v < a.node_count(); ++v) EXPECT_EQ(a.positions[v], b.positions[v]) << "node " << v;
 }
 
-TEST(Smoothing, GlobalMethodIsRepeatable) {
+TEST(Smoothing, GlobalMethodIsRepeatableWhateverTheThreadCount) {
   HexMesh a = test::pillowed_block(2), b = a;
+  test::jitter_nodes(a, 0.05);
+  test::jitter_nodes(b, 0.05);
   const auto box = test::pillowed_block_domain(2);
-  const SmoothingReport ra = smooth_mesh(a, box, SmoothingOptions{});
-  const SmoothingReport rb = smooth_mesh(b, box, SmoothingOptions{});
+  SmoothingOptions o;
+  const SmoothingReport ra = smooth_mesh(a, box, o);
+  o.num_threads = 2;
+  const SmoothingReport rb = smooth_mesh(b, box, o);
   for (int v = 0; v < a.node_count(); ++v) EXPECT_EQ(a.positions[v], b.positions[v]) << "node " << v;
   ASSERT_EQ(ra.steps.size(), rb.steps.size());
   for (size_t s = 0; s < ra.steps.size(); ++s) EXPECT_EQ(ra.steps[s].iterations, rb.steps[s].iterations);
