@@ -142,8 +142,12 @@ TEST(SurfaceCheck, TwoCubesSharingAnEdge) {
   EXPECT_EQ(d->count, 1u);
   EXPECT_EQ(d->places[0].triangles.size(), 4u);
   EXPECT_EQ(d->places[0].point, Vec3(1, 1, 0.5));
-  // Each cube traverses the edge once each way: both directed half-edges are repeated.
+  const int a = vertex_at(s, Vec3(1, 1, 0)), b = vertex_at(s, Vec3(1, 1, 1));
+  EXPECT_EQ(d->places[0].edge, (std::array<int, 2>{std::min(a, b), std::max(a, b)}));
+  EXPECT_EQ(d->places[0].vertex, -1);
+  // Each cube traverses the edge once each way: both directed half-edges are repeated (one place).
   EXPECT_EQ(r.count(DefectKind::inconsistent_orientation), 2u);
+  EXPECT_EQ(r.find(DefectKind::inconsistent_orientation)->places.size(), 1u);
   EXPECT_EQ(r.topology.shells.size(), 1u);  // edge-connected
 }
 
@@ -447,6 +451,7 @@ TEST(SurfaceCheck, RequireValidSurfaceNamesFileKindCountAndPlaces) {
     EXPECT_EQ(e.file(), "part.stl");
     EXPECT_NE(e.defect().find("open_boundary_edges: 3"), std::string::npos) << e.what();
     EXPECT_NE(e.where().find("triangle"), std::string::npos) << e.what();
+    EXPECT_NE(e.where().find("edge "), std::string::npos) << e.what();
     EXPECT_NE(e.hint().find("weld_tolerance_world"), std::string::npos) << e.what();
   }
   const std::string text = r.text();
@@ -576,11 +581,15 @@ TEST(SurfaceModels, RejectedModelsReportTheManifestDefects) {
   if (!fs::exists(models_dir() + "/MANIFEST.md")) GTEST_SKIP() << "no " << models_dir();
   const auto rows = manifest_rows("Rejected");
   ASSERT_GE(rows.size(), 35u);
+  // The manifest counted after fan triangulation of polygon faces (its "#tris" column): read the
+  // same way, so that fan artefacts it lists (eng_crankshaft's non-manifold edge) are there too.
+  ReadOptions as_manifest;
+  as_manifest.polygons = PolygonTriangulation::fan;
   auto t0 = std::chrono::steady_clock::now();
   for (const auto& [file, reason] : rows) {
     SCOPED_TRACE(file + ": " + reason);
     const std::string path = models_dir() + "/rejected/" + file;
-    SurfaceMesh s = read_surface(path);
+    SurfaceMesh s = read_surface(path, as_manifest);
     // The faces of a 20^3 hex grid give ~10M touching box pairs (seconds of exact coplanar
     // predicates); its manifest reason names no self-intersection, so that test is skipped there.
     CheckOptions opts;
@@ -598,7 +607,7 @@ TEST(SurfaceModels, RejectedModelsReportTheManifestDefects) {
       int boundary = -1, nonmanifold = -1;
       std::sscanf(reason.c_str() + at, "after welding coincident verts: %d boundary / %d non-manifold", &boundary,
                   &nonmanifold);
-      ReadOptions weld;
+      ReadOptions weld = as_manifest;
       weld.weld_tolerance_world = 1e-7 * bounding_box(s).diagonal();
       SurfaceMesh w = read_surface(path, weld);
       CheckOptions topo_only;
