@@ -155,9 +155,9 @@ void classify(const Classifier& c, int threads, std::vector<std::uint8_t>& state
             if (s > 0.0 && lb > 0.0) {
               ++local_sdf;  // centre surely outside: never kept
             } else if (s < 0.0 && lb > r_gap) {
-              // The enlarged cell lies in a ball that misses the surface. The field's sign cannot
-              // be trusted there: OpenVDB's meshToVolume calls every region not reachable from
-              // outside interior, so a closed cavity would be filled. The exact test decides.
+              // The enlarged cell lies in a ball that misses the surface. The field's sign alone
+              // once filled closed cavities (meshToVolume calls unreachable regions interior); the
+              // exact test is cheap next to the pipeline and keeps the classification exact.
               ++local_sdf;
               if (c.domain.inside(centre)) st |= kKept;
               else st = 0;
