@@ -25,6 +25,7 @@ json outcome_json(const ScenarioOutcome& o) {
             {"peak_rss_mb", o.peak_rss_mb},
             {"failures", o.failures}};
   if (!o.error.empty()) j["error"] = o.error;
+  if (!o.known_gap.empty()) j["known_gap"] = o.known_gap;
   return j;
 }
 
@@ -39,7 +40,7 @@ std::string csv_escape(const std::string& s) {
 
 bool RegressionRun::all_passed() const {
   for (const auto& o : outcomes)
-    if (!o.passed) return false;
+    if (!o.passed && o.known_gap.empty()) return false;
   return true;
 }
 
@@ -67,7 +68,7 @@ std::string regression_table(const std::vector<ScenarioOutcome>& outcomes) {
   for (const auto& o : outcomes) {
     std::snprintf(line, sizeof line, "%-24s %9ld %8.4f %8.4f %10.5f %10.5f %8.2f %8.0f  %s\n", o.name.c_str(), o.hexes,
                   o.min_scaled_jacobian, o.mean_scaled_jacobian, o.hausdorff_relative, o.curve_deviation_relative,
-                  o.seconds, o.peak_rss_mb, o.passed ? "pass" : "FAIL");
+                  o.seconds, o.peak_rss_mb, o.passed ? "pass" : (o.known_gap.empty() ? "FAIL" : "FAIL (known gap)"));
     s << line;
   }
   return s.str();

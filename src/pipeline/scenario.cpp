@@ -61,7 +61,7 @@ Scenario load_scenario(const std::string& folder) {
     throw InputError(file, std::string("not valid JSON: ") + e.what(), "byte " + std::to_string(e.byte));
   }
   if (!j.is_object()) throw InputError(file, "the scenario must be a JSON object");
-  require_known_keys(j, {"description", "slow", "geometry", "options", "expect"}, file, "top level");
+  require_known_keys(j, {"description", "slow", "known_gap", "geometry", "options", "expect"}, file, "top level");
 
   Scenario s;
   s.folder = fs::absolute(folder).lexically_normal().string();
@@ -71,6 +71,10 @@ Scenario load_scenario(const std::string& folder) {
   if (j.contains("slow")) {
     if (!j["slow"].is_boolean()) throw InputError(file, "\"slow\" must be true or false", "top level");
     s.slow = j["slow"].get<bool>();
+  }
+  if (j.contains("known_gap")) {
+    if (!j["known_gap"].is_string()) throw InputError(file, "\"known_gap\" must be a text", "top level");
+    s.known_gap = j["known_gap"].get<std::string>();
   }
   if (!j.contains("geometry")) throw InputError(file, "missing \"geometry\"", "top level",
                                                 "add {\"generator\": NAME} or {\"file\": PATH}");
@@ -147,6 +151,7 @@ ScenarioOutcome run_scenario(const Scenario& scenario, const std::vector<std::pa
                              const ProgressFn& progress) {
   ScenarioOutcome out;
   out.name = scenario.name;
+  out.known_gap = scenario.known_gap;
   PipelineOptions options;
   for (const auto& [k, v] : scenario.options) set_pipeline_option(options, k, v);
   for (const auto& [k, v] : extra) set_pipeline_option(options, k, v);

@@ -6,6 +6,8 @@
 // {
 //   "description": "text",
 //   "slow": false,                       // slow scenarios are left out of the default test run
+//   "known_gap": "why",                  // an open quality problem (an issue): left out of the default
+//                                        // test run and marked in regress tables until fixed
 //   "geometry": {"generator": "box", "params": {"x": 1}}   or   {"file": "part.stl"},
 //   "options": {"cell-size": "2.0", "envelope": "double-nonisomorphic", ...},  // pipeline_option_specs()
 //   "expect": {
@@ -39,6 +41,7 @@ struct Scenario {
   std::string folder;
   std::string description;
   bool slow = false;
+  std::string known_gap;  // non-empty: a known, open quality problem (see scenario.json)
   std::string generator;  // or
   std::vector<std::pair<std::string, double>> generator_params;
   std::string surface_file;  // absolute path
@@ -53,6 +56,7 @@ std::vector<std::string> find_scenarios(const std::string& dir);
 
 struct ScenarioOutcome {
   std::string name;
+  std::string known_gap;  // copied from the scenario: a failure here is known and open
   bool passed = false;
   std::vector<std::string> failures;  // expectation failures, in words
   std::string error;                  // the error the run ended with, if any
