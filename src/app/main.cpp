@@ -30,6 +30,10 @@ int main(int argc, char** argv) {
 
   Commands commands;
   commands.add_to(app);
+  if (argc <= 1) {  // a bare "hexforge": show what it can do, not just "a subcommand is required"
+    std::fputs(app.help().c_str(), stderr);
+    return kUsageError;
+  }
 
   try {
     app.parse(argc, argv);
