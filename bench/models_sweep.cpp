@@ -61,7 +61,7 @@ std::string types_text(const hf::TypeCounts& t) {
 }
 
 void send(int fd, const std::string& key, const std::string& value) {
-  const std::string line = key + "\t" + clean(value, 400) + "\n";
+  const std::string line = key + "\t" + clean(value, 2000) + "\n";
   size_t off = 0;
   while (off < line.size()) {
     const ssize_t n = write(fd, line.data() + off, line.size() - off);
