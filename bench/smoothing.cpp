@@ -2,7 +2,8 @@
 // pillow layer (flat start) inside the analytic box domain, every node jittered by 0.1 cell.
 // Each case runs in its own child process so that its peak RSS is its own.
 //
-//   bench_smoothing                       default preset at ~10k and ~100k hexes, every preset at ~100k
+//   bench_smoothing                       default preset at ~10k, ~100k, ~1M hexes; every other preset at
+//                                         ~100k (the sparse-Cholesky ones at ~10k)
 //   bench_smoothing --sizes 10000,1000000 --presets default,local [--verbose] [--threads 2]
 //   overrides for studies: --xi0 X, --eps E (untangle epsilon), --jitter J (cells), --free-layers K,
 //   --ftol F (function tolerance), --growth G (xi factor), --cg N (CGNR iterations per step),
@@ -115,7 +116,7 @@ void run_case(const std::string& preset, long target_hexes, const Overrides& ov,
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<long> default_sizes = {10000, 100000};
+  std::vector<long> default_sizes = {10000, 100000, 1000000};
   std::vector<std::string> presets;
   std::vector<long> sizes;
   bool verbose = false;
@@ -145,8 +146,14 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::string, long>> cases;
   if (presets.empty() && sizes.empty()) {
     for (long s : default_sizes) cases.emplace_back("default", s);
+    // Exact factorisation (Eigen's simplicial LDLT in Debian's Ceres: no SuiteSparse) grows too fast
+    // for 100k hexes: those presets run at ~10k.
     for (const auto& p : hf::smoothing_preset_names())
-      if (p != "default") cases.emplace_back(p, 100000);
+      if (p != "default")
+        cases.emplace_back(p, hf::smoothing_preset(p).linear_solver == hf::SmoothingLinearSolver::SparseNormalCholesky &&
+                                      hf::smoothing_preset(p).method == hf::SmoothingMethod::Global
+                                  ? 10000
+                                  : 100000);
   } else {
     if (presets.empty()) presets = {"default"};
     if (sizes.empty()) sizes = {100000};

@@ -1,7 +1,7 @@
-// The global method: one Ceres problem whose parameter blocks are the free node positions
-// (the mesh's own storage), with a residual block per hex corner and a penalty block per
-// constrained node. Built once; xi and delta are read through pointers, so every penalty step and
-// phase re-solves the same problem.
+// The global method: a Ceres problem whose parameter blocks are the free node positions (the
+// mesh's own storage), with a residual block per hex corner (one shared cost function) and a
+// penalty block per constrained node. xi and delta are read through pointers, so every penalty
+// step re-solves the same problem; the untangling and the pure phase have one problem each.
 #include <ceres/ceres.h>
 
 #include <cmath>
@@ -30,8 +30,6 @@ class PenaltyCost final : public ceres::SizedCostFunction<3, 3> {
   double fd_step_;
 };
 
-// Reports progress and, while untangling, stops as soon as every corner Jacobian is positive: from
-// there the pure metric takes over (the regularised one is only a way out of the tangle).
 // The corner blocks with hand-written Jacobians (see oddy_residual.hpp); row-major R x 3 each.
 void scatter(const EdgeDerivatives* d, int rows, double** jacobians) {
   for (int slot = 0; slot < 4; ++slot)
@@ -64,6 +62,8 @@ class UntangleCornerCost final : public ceres::SizedCostFunction<kUntangleResidu
   const double* delta_;
 };
 
+// Reports progress and, while untangling, stops as soon as every corner Jacobian is positive: from
+// there the pure metric takes over (the regularised one is only a way out of the tangle).
 class IterationWatch final : public ceres::IterationCallback {
  public:
   IterationWatch(std::function<void(int)> fn, const HexMesh* untangling_mesh, const Setup& setup)

@@ -88,8 +88,9 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   };
   std::unique_ptr<StepSolver> solver;
   switch (options.method) {
-    case SmoothingMethod::Global: solver = make_global_solver(mesh, domain, setup, options,
-                                                                   progress ? on_iteration : std::function<void(int)>{}); break;
+    case SmoothingMethod::Global:
+      solver = make_global_solver(mesh, domain, setup, options, progress ? on_iteration : std::function<void(int)>{});
+      break;
     case SmoothingMethod::Local: solver = make_local_solver(mesh, domain, setup, options); break;
     case SmoothingMethod::Laplacian: solver = make_laplacian_solver(mesh, domain, setup, options); break;
   }

@@ -107,6 +107,25 @@ TEST(Smoothing, FlatPillowedBoxEndsValidOnFacesEdgesAndCorners) {
   EXPECT_LT(max_violation(m, box), 1e-12);
 }
 
+TEST(Smoothing, FlatPillowedBlockFitsASphere) {
+  // The classic pillowed cube-to-ball mesh: every new node is a surface node of the one patch.
+  HexMesh m = test::pillowed_block(4);
+  for (auto& c : m.constraints)
+    if (c.role != NodeRole::Interior) c = {NodeRole::Surface, 0};
+  const test::SmoothingSphereDomain ball(Vec3::Constant(2.0), 2.0 * std::sqrt(3.0) + 0.5);
+  const SmoothingOptions o;
+  const SmoothingReport r = smooth_mesh(m, ball, o);
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_EQ(inverted_hexes(m), 0);
+  EXPECT_GT(r.min_scaled_jacobian, 0.3);
+  EXPECT_EQ(r.constrained_nodes, 6 * 16 + 2);  // the boundary nodes of a 4^3 block
+  for (int v = 0; v < m.node_count(); ++v) {
+    const double d = ball.signed_distance(m.positions[v]);
+    if (m.constraints[v].role == NodeRole::Surface) EXPECT_NEAR(d, 0.0, 1e-12) << "node " << v;
+    else EXPECT_LT(d, -0.1) << "node " << v;
+  }
+}
+
 TEST(Smoothing, EveryPresetEndsValidOnTheFlatPillowedBox) {
   for (const std::string& name : smoothing_preset_names()) {
     HexMesh m = test::pillowed_block(2);

@@ -101,6 +101,44 @@ class SmoothingBoxDomain final : public Domain {
   Vec3 lo_, hi_;
 };
 
+// A ball: one patch (the sphere), no curves, no junctions. Curved, so it checks that the targets
+// follow the nodes and that the projection's Jacobian is right off the flat case.
+class SmoothingSphereDomain final : public Domain {
+ public:
+  SmoothingSphereDomain(const Vec3& centre, double radius) : c_(centre), r_(radius) {}
+  double signed_distance(const Vec3& p) const override { return (p - c_).norm() - r_; }
+  double distance_error_world() const override { return 0.0; }
+  double band_width_world() const override { return std::numeric_limits<double>::infinity(); }
+  bool box_intersects_surface(const Vec3& lo, const Vec3& hi) const override {
+    const double nearest = (c_.cwiseMax(lo).cwiseMin(hi) - c_).norm();
+    const double farthest = (c_ - lo).cwiseAbs().cwiseMax((c_ - hi).cwiseAbs()).norm();
+    return nearest <= r_ && r_ <= farthest;
+  }
+  bool inside(const Vec3& p) const override { return signed_distance(p) < 0.0; }
+  Vec3 closest_on_surface(const Vec3& p) const override {
+    const Vec3 d = p - c_;
+    const double n = d.norm();
+    return n > 0.0 ? Vec3(c_ + r_ / n * d) : Vec3(c_ + Vec3(r_, 0, 0));
+  }
+  Vec3 closest_on_patch(const Vec3& p, int) const override { return closest_on_surface(p); }
+  Vec3 closest_on_curve(const Vec3& p, int) const override { return p; }
+  Vec3 junction_position(int) const override { return c_; }
+  int closest_patch(const Vec3&) const override { return 0; }
+  int patch_count() const override { return 1; }
+  int curve_count() const override { return 0; }
+  int junction_count() const override { return 0; }
+  Box3 bounds() const override {
+    Box3 b;
+    b.lo = c_ - Vec3::Constant(r_);
+    b.hi = c_ + Vec3::Constant(r_);
+    return b;
+  }
+
+ private:
+  Vec3 c_;
+  double r_;
+};
+
 // An nx x ny x nz block of cells of size h on [0, n h]; boundary nodes constrained to the box
 // of the same extent (use SmoothingBoxDomain({0,0,0}, {nx h, ny h, nz h})).
 inline HexMesh smoothing_block(int nx, int ny, int nz, double h = 1.0) {
