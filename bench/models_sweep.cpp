@@ -38,7 +38,7 @@ namespace fs = std::filesystem;
 const std::vector<std::pair<std::string, int>> kColumns = {
     {"model", 34},      {"tris", 7},       {"check", 5},      {"curves", 6},     {"junct", 5},
     {"patches", 7},     {"prim_hexes", 10}, {"path_fail", 9},  {"types_prim", 22}, {"types_final", 22},
-    {"hexes", 7},       {"minSJ", 7},      {"meanSJ", 7},     {"inverted", 8},   {"max_viol", 9},
+    {"hexes", 7},       {"minSJ", 7},      {"meanSJ", 7},     {"inv_start", 9},  {"inverted", 8},   {"max_viol", 9},
     {"hausdorff", 9},   {"seconds", 8},    {"status", 0},
 };
 
@@ -131,6 +131,7 @@ int run_model(const std::string& path, int threads, int cells_along, int fd) {
     send(fd, "hexes", std::to_string(r.mesh.hex_count()));
     send(fd, "minSJ", fmt("%.4f", r.quality.scaled_jacobian.min));
     send(fd, "meanSJ", fmt("%.4f", r.quality.scaled_jacobian.mean));
+    send(fd, "inv_start", std::to_string(r.smoothing_report.initial_inverted_hexes));  // as enveloped
     send(fd, "inverted", std::to_string(r.quality.nonpositive_scaled_jacobian));
     send(fd, "max_viol", fmt("%.2e", r.smoothing_report.max_violation_relative));
     send(fd, "hausdorff", fmt("%.2e", r.fidelity.hausdorff_relative));
