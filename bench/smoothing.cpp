@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <sstream>
 #include <string>
@@ -99,6 +100,23 @@ void run_case(const std::string& preset, long target_hexes, const Overrides& ov,
                   s.inverted_hexes, s.objective, s.termination.c_str());
     for (const auto& s : r.steps)
       for (const auto& text : s.solver_summaries) std::printf("%s\n", text.c_str());
+    int listed = 0;
+    for (int h = 0; h < mesh.hex_count() && listed < 8; ++h) {
+      const auto& hx = mesh.hexes[h];
+      double worst = 1e300;
+      for (int c = 0; c < 8; ++c) {
+        const auto& nb = hf::kCornerNeighbours[c];
+        const hf::Vec3& o = mesh.positions[hx[c]];
+        worst = std::min(worst, (mesh.positions[hx[nb[0]]] - o).dot((mesh.positions[hx[nb[1]]] - o).cross(mesh.positions[hx[nb[2]]] - o)));
+      }
+      if (worst > 0) continue;
+      hf::Vec3 centre = hf::Vec3::Zero();
+      for (int v : hx) centre += mesh.positions[v] / 8.0;
+      std::printf("    inverted hex %d (layer %d) at (%.2f %.2f %.2f), min corner det %.3g\n", h,
+                  static_cast<int>(mesh.layer.empty() ? 0 : static_cast<int>(mesh.layer[h])), centre.x(), centre.y(),
+                  centre.z(), worst);
+      ++listed;
+    }
     // FNV-1a over the final positions: equal hashes = bitwise-equal meshes (determinism checks).
     unsigned long long hash = 1469598103934665603ull;
     for (const auto& p : mesh.positions)

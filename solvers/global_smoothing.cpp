@@ -146,8 +146,10 @@ class GlobalSolver final : public StepSolver {
       o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
       o.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     }
-    o.max_num_iterations = options_.max_iterations_per_step;
-    o.function_tolerance = options_.function_tolerance;
+    o.max_num_iterations = delta > 0.0 ? std::max(1, options_.max_iterations_per_step / 2) : options_.max_iterations_per_step;
+    // Untangling ends when the mesh is valid (IterationWatch), not when the regularised objective
+    // stalls: a few inverted corners among many good ones barely move the total.
+    o.function_tolerance = delta > 0.0 ? 1e-15 : options_.function_tolerance;
     o.max_solver_time_in_seconds = options_.max_seconds_per_step;
     // Single-threaded on purpose: Ceres 2.1 sums the cost and gradient of parallel evaluations in
     // thread-scheduling order, so more threads would make the mesh depend on the thread count.

@@ -17,6 +17,8 @@ namespace {
 using namespace smoothing_detail;
 using Clock = std::chrono::steady_clock;
 
+constexpr double kMinUntangleEpsilon = 1e-6;  // floor of the shrinking untangling eps (in L^3)
+
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
@@ -67,7 +69,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   validate(options);
   const auto t_start = Clock::now();
   SmoothingReport report;
-  const Setup setup = make_setup(mesh, domain, options);
+  Setup setup = make_setup(mesh, domain, options);
   report.free_nodes = static_cast<int>(setup.free_nodes.size());
   report.constrained_nodes = static_cast<int>(setup.constrained_nodes.size());
   report.mean_edge_length_world = setup.edge_length;
@@ -87,24 +89,31 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
     report_progress(progress, "smoothing", reported, {});
   };
   std::unique_ptr<StepSolver> solver;
-  switch (options.method) {
-    case SmoothingMethod::Global:
-      solver = make_global_solver(mesh, domain, setup, options, progress ? on_iteration : std::function<void(int)>{});
-      break;
-    case SmoothingMethod::Local: solver = make_local_solver(mesh, domain, setup, options); break;
-    case SmoothingMethod::Laplacian: solver = make_laplacian_solver(mesh, domain, setup, options); break;
-  }
-  report.residual_blocks = solver->residual_blocks();
+  auto build_solver = [&] {
+    solver.reset();  // it refers to setup
+    switch (options.method) {
+      case SmoothingMethod::Global:
+        solver = make_global_solver(mesh, domain, setup, options, progress ? on_iteration : std::function<void(int)>{});
+        break;
+      case SmoothingMethod::Local: solver = make_local_solver(mesh, domain, setup, options); break;
+      case SmoothingMethod::Laplacian: solver = make_laplacian_solver(mesh, domain, setup, options); break;
+    }
+    report.residual_blocks = solver->residual_blocks();
+  };
+  build_solver();
+  int grow_budget = options.untangle_grow_layers;
   const double l3 = setup.edge_length * setup.edge_length * setup.edge_length;
   const double eps = options.untangle_epsilon_relative;
 
   Measures last = initial;
+  double xi = options.penalty_xi0;
+  int untangle_round = 0;  // over the whole run: eps shrinks tenfold per round (continuation)
   for (int s = 0; s < options.penalty_steps; ++s) {
     step_now = s;
     const auto t_step = Clock::now();
     SmoothingStepReport r;
     r.step = s;
-    r.xi = options.penalty_xi0 * std::pow(options.penalty_growth, s);
+    r.xi = xi;
     auto add = [&r](const SolveOutcome& o) {
       r.iterations += o.iterations;
       r.termination += (r.termination.empty() ? "" : "+") + o.termination;
@@ -115,10 +124,23 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
       r.objective_kind = "laplacian";
       add(solver->solve(r.xi, 0.0));
     } else {
-      for (; r.untangle_rounds < options.untangle_max_rounds; ++r.untangle_rounds) {
+      int failed_in_a_row = 0;
+      for (; r.untangle_rounds < options.untangle_max_rounds; ++r.untangle_rounds, ++untangle_round) {
         const double smallest = min_corner_det_relative(mesh, setup);
         if (smallest > 0.0) break;
-        add(solver->solve(r.xi, l3 * std::sqrt(eps * (eps - smallest))));
+        // Escobar's delta with a shrinking eps: a large one gets most of a tangle out fast, and a
+        // small one makes the regularised optimum itself untangled (h(det) ~ det for det >> delta).
+        const double e = std::max(eps * std::pow(0.1, untangle_round), kMinUntangleEpsilon);
+        add(solver->solve(r.xi, l3 * std::sqrt(e * (e - smallest))));
+        if (min_corner_det_relative(mesh, setup) > 0.0) continue;
+        if (++failed_in_a_row >= 2 && grow_budget > 0 && free_around_inverted(mesh, setup) > 0) {
+          --grow_budget;
+          ++r.grown_layers;
+          build_solver();
+          report.free_nodes = static_cast<int>(setup.free_nodes.size());
+          failed_in_a_row = 0;
+          untangle_round = -1;  // the enlarged problem starts again from the large eps
+        }
       }
       r.objective_kind = (r.untangle_rounds ? "untangle+" : "") + objective_name(options);
       if (min_corner_det_relative(mesh, setup) > 0.0)
@@ -144,6 +166,8 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
                              options.tolerance_relative, s);
       break;
     }
+    // A stiffer penalty would pin a tangled boundary in place: xi grows only once the mesh is valid.
+    if (last.inverted_hexes == 0 || options.method == SmoothingMethod::Laplacian) xi *= options.penalty_growth;
   }
   if (!report.converged) {
     report.reason = format("penalty schedule exhausted: max violation %.3g L (tolerance %.3g L)",

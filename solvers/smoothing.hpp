@@ -68,7 +68,7 @@ struct SmoothingOptions {
   // Nodes of inverted hexes are always optimised.
   int free_layers = 1;
   double penalty_xi0 = 10.0;     // xi of the first penalty step (dimensionless: distances are / L)
-  double penalty_growth = 30.0;  // xi is multiplied by this after each step; > 1
+  double penalty_growth = 30.0;  // xi is multiplied by this after each step that ends untangled; > 1
   int penalty_steps = 8;        // at most this many penalty steps; >= 1
   // Converged when every constrained node is within tolerance_relative * L of its target.
   double tolerance_relative = 1e-3;
@@ -76,10 +76,16 @@ struct SmoothingOptions {
   double function_tolerance = 1e-5;   // Ceres: stop when |d psi| / psi falls below this
   int max_linear_iterations = 500;    // CGNR: conjugate-gradient iterations per trust-region step
   double max_seconds_per_step = 600.0;  // Ceres wall-time limit of one minimisation
-  // Untangling: delta = L^3 sqrt(eps (eps - s)) when the smallest corner determinant s (in L^3) is
-  // below eps (Escobar's rule); eps = untangle_epsilon_relative.
+  // Untangling: delta = L^3 sqrt(eps (eps - s)), s the smallest corner determinant (in L^3), as in
+  // Escobar's rule; eps = untangle_epsilon_relative in the first regularised minimisation and ten
+  // times smaller in each further one (a large eps removes most of a tangle fast, a small one lets
+  // the regularised optimum itself be untangled).
   double untangle_epsilon_relative = 0.3;
   int untangle_max_rounds = 4;  // regularised minimisations per penalty step before giving up
+  // When two regularised minimisations in a row leave hexes inverted, free one more layer of hexes
+  // around them (at most this many times per run) and untangle again: a tangle pinned by kept
+  // nodes cannot be undone from inside.
+  int untangle_grow_layers = 3;
   // After convergence, put every constrained node exactly on its target unless that inverts a hex.
   bool snap_to_targets = true;
   bool keep_solver_summaries = false;  // copy Ceres' FullReport() of every minimisation into the report
@@ -112,6 +118,7 @@ struct SmoothingStepReport {
   int inverted_hexes = 0;             // hexes with a corner determinant <= 0
   int iterations = 0;                 // minimiser iterations (local: sweeps; Laplacian: iterations)
   int untangle_rounds = 0;            // regularised minimisations in this step
+  int grown_layers = 0;               // hex layers freed around a remaining tangle (untangle_grow_layers)
   double time_seconds = 0.0;
   std::string termination;  // Ceres termination type(s) as text, e.g. "CONVERGENCE"
   std::vector<std::string> solver_summaries;  // Ceres' full reports (keep_solver_summaries, global method)

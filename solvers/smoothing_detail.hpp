@@ -27,6 +27,12 @@ struct Setup {
 // Throws InputError on an unknown constraint id.
 Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options);
 
+// Rebuilds free_nodes and corners from is_free.
+void collect_free(const HexMesh& mesh, Setup& setup);
+// Frees every node of every hex that shares a node with an inverted hex (one more hex layer
+// around the tangle); returns how many nodes were added.
+int free_around_inverted(const HexMesh& mesh, Setup& setup);
+
 // Corner determinant det(A) in world units cubed.
 double corner_det(const HexMesh& mesh, const CornerNodes& c);
 // Smallest corner determinant over setup.corners, in units of L^3 (+inf if there are none).

@@ -133,16 +133,43 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
     }
   }
   for (int v : s.constrained_nodes) s.is_free[v] = 1;
-  for (int v = 0; v < n; ++v)
-    if (s.is_free[v]) s.free_nodes.push_back(v);
+  collect_free(mesh, s);
+  return s;
+}
 
+void collect_free(const HexMesh& mesh, Setup& s) {
+  s.free_nodes.clear();
+  for (int v = 0; v < mesh.node_count(); ++v)
+    if (s.is_free[v]) s.free_nodes.push_back(v);
+  s.corners.clear();
   for (const Hex& h : mesh.hexes)
     for (int c = 0; c < 8; ++c) {
       const auto& nb = kCornerNeighbours[c];
       const CornerNodes cn{h[c], h[nb[0]], h[nb[1]], h[nb[2]]};
       if (s.is_free[cn[0]] || s.is_free[cn[1]] || s.is_free[cn[2]] || s.is_free[cn[3]]) s.corners.push_back(cn);
     }
-  return s;
+}
+
+int free_around_inverted(const HexMesh& mesh, Setup& s) {
+  std::vector<std::uint8_t> near(mesh.node_count(), 0);  // nodes of inverted hexes
+  for (const Hex& h : mesh.hexes)
+    for (int c = 0; c < 8; ++c) {
+      const auto& nb = kCornerNeighbours[c];
+      if (corner_det(mesh, {h[c], h[nb[0]], h[nb[1]], h[nb[2]]}) <= 0.0) {
+        for (int v : h) near[v] = 1;
+        break;
+      }
+    }
+  int added = 0;
+  for (const Hex& h : mesh.hexes) {
+    bool touches = false;
+    for (int v : h) touches = touches || near[v];
+    if (!touches) continue;
+    for (int v : h)
+      if (!s.is_free[v]) s.is_free[v] = 1, ++added;
+  }
+  if (added) collect_free(mesh, s);
+  return added;
 }
 
 double min_corner_det_relative(const HexMesh& mesh, const Setup& setup) {

@@ -163,6 +163,49 @@ TEST(Smoothing, OnlyNodesNearTheBoundaryMove) {
   EXPECT_EQ(kept, 27);
 }
 
+TEST(SmoothingSetup, KeptNodesAroundATangleAreFreedLayerByLayer) {
+  HexMesh m = test::smoothing_block(4, 4, 4);
+  const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
+  m.positions[node_at(m, {2, 2, 2})] = Vec3(2.6, 2.6, 2.6);
+  // Reference: which hexes are inverted, their nodes, and the nodes of every hex touching those.
+  std::vector<int> bad_nodes(m.node_count(), 0), ring(m.node_count(), 0);
+  int bad = 0;
+  for (int h = 0; h < m.hex_count(); ++h) {
+    HexMesh one;
+    one.positions = m.positions;
+    one.hexes = {m.hexes[h]};
+    if (inverted_hexes(one) == 0) continue;
+    ++bad;
+    for (int v : m.hexes[h]) bad_nodes[v] = 1;
+  }
+  ASSERT_GT(bad, 0);
+  for (const Hex& h : m.hexes) {
+    bool touches = false;
+    for (int v : h) touches = touches || bad_nodes[v];
+    if (touches)
+      for (int v : h) ring[v] = 1;
+  }
+  SmoothingOptions o;
+  o.free_layers = 0;
+  smoothing_detail::Setup s = smoothing_detail::make_setup(m, box, o);
+  int expected_before = 0, expected_after = 0;
+  for (int v = 0; v < m.node_count(); ++v) {
+    const bool boundary = m.constraints[v].role != NodeRole::Interior;
+    expected_before += boundary || bad_nodes[v];
+    expected_after += boundary || bad_nodes[v] || ring[v];
+    EXPECT_EQ(s.is_free[v] != 0, boundary || bad_nodes[v]) << "node " << v;
+  }
+  EXPECT_EQ(static_cast<int>(s.free_nodes.size()), expected_before);
+  const int added = smoothing_detail::free_around_inverted(m, s);
+  EXPECT_EQ(added, expected_after - expected_before);
+  EXPECT_EQ(static_cast<int>(s.free_nodes.size()), expected_after);
+  EXPECT_GT(added, 0);
+  // And the smoother untangles it from there.
+  const SmoothingReport r = smooth_mesh(m, box, o);
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_EQ(inverted_hexes(m), 0);
+}
+
 TEST(Smoothing, LocalMethodDoesNotDependOnThreadCount) {
   // Big enough that a colour holds more than 32 nodes (parallel_for then really uses threads);
   // a few sweeps suffice to compare.
