@@ -146,7 +146,7 @@ class GlobalSolver final : public StepSolver {
       o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
       o.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     }
-    o.max_num_iterations = delta > 0.0 ? std::max(1, options_.max_iterations_per_step / 2) : options_.max_iterations_per_step;
+    o.max_num_iterations = delta > 0.0 ? options_.untangle_iterations_per_round : options_.max_iterations_per_step;
     // Untangling ends when the mesh is valid (IterationWatch), not when the regularised objective
     // stalls: a few inverted corners among many good ones barely move the total.
     o.function_tolerance = delta > 0.0 ? 1e-15 : options_.function_tolerance;

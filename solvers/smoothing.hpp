@@ -7,14 +7,19 @@
 // (sequential unconstrained minimisation); the targets follow the nodes inside every evaluation.
 //
 // Untangling: a mesh with flat or inverted corners (where Oddy is infinite) is first minimised with
-// the determinant regularised as in Escobar et al. (see solvers/oddy_residual.hpp); once every
-// corner Jacobian is positive the pure metric takes over and any step that would invert a corner
-// is rejected. Stops when every constrained node is within tolerance_relative * L of its target and
-// no hex is inverted, or reports why not.
+// the regularised mean ratio of Escobar et al. (finite through inversion; solvers/oddy_residual.hpp),
+// round by round with a shrinking regularisation, until every corner Jacobian is positive; a tangle
+// that kept nodes pin in place gets one more layer of free nodes around it. Then the pure metric
+// takes over and any step that would invert a corner is rejected, so the mesh stays valid. xi only
+// grows once the mesh is valid (a stiff penalty would pin a tangled boundary). Stops when every
+// constrained node is within tolerance_relative * L of its target and no hex is inverted, or reports
+// why not.
 //
 // Methods: the global Ceres problem (trust region or line search), a local one (each node in turn
-// with Ceres' TinySolver, nodes of one colour of the node graph in parallel, deterministic), and a
-// Laplacian-plus-projection baseline. Ceres stays inside solvers/*.cpp.
+// with Ceres' TinySolver, nodes of one colour of the node graph in parallel), and a
+// Laplacian-plus-projection baseline. Every method is deterministic, whatever num_threads. The
+// local and Laplacian methods query the Domain from several threads when num_threads > 1 (its const
+// queries must be thread-safe). Ceres stays inside solvers/*.cpp.
 #include <string>
 #include <string_view>
 #include <vector>
@@ -67,8 +72,8 @@ struct SmoothingOptions {
   // rest keep their positions (deep primitive cells are already cubes). Negative: every node.
   // Nodes of inverted hexes are always optimised.
   int free_layers = 1;
-  double penalty_xi0 = 10.0;     // xi of the first penalty step (dimensionless: distances are / L)
-  double penalty_growth = 30.0;  // xi is multiplied by this after each step that ends untangled; > 1
+  double penalty_xi0 = 30.0;      // xi of the first penalty step (dimensionless: distances are / L)
+  double penalty_growth = 100.0;  // xi is multiplied by this after each step that ends untangled; > 1
   int penalty_steps = 8;        // at most this many penalty steps; >= 1
   // Converged when every constrained node is within tolerance_relative * L of its target.
   double tolerance_relative = 1e-3;
@@ -78,10 +83,12 @@ struct SmoothingOptions {
   double max_seconds_per_step = 600.0;  // Ceres wall-time limit of one minimisation
   // Untangling: delta = L^3 sqrt(eps (eps - s)), s the smallest corner determinant (in L^3), as in
   // Escobar's rule; eps = untangle_epsilon_relative in the first regularised minimisation and ten
-  // times smaller in each further one (a large eps removes most of a tangle fast, a small one lets
-  // the regularised optimum itself be untangled).
-  double untangle_epsilon_relative = 0.3;
+  // times smaller in each further one (a small eps lets the regularised optimum itself be
+  // untangled). Measured on the crank-shaft envelope at 24/32/40 cells: 0.01 untangles in one or
+  // two rounds, 0.3 needed four full rounds (3x the iterations).
+  double untangle_epsilon_relative = 0.01;
   int untangle_max_rounds = 4;  // regularised minimisations per penalty step before giving up
+  int untangle_iterations_per_round = 50;  // Ceres iterations of one regularised minimisation; >= 1
   // When two regularised minimisations in a row leave hexes inverted, free one more layer of hexes
   // around them (at most this many times per run) and untangle again: a tangle pinned by kept
   // nodes cannot be undone from inside.

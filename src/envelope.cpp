@@ -1,6 +1,7 @@
 #include "src/envelope.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <numeric>
@@ -310,38 +311,94 @@ CheckedMesh check_step(const HexMesh& m, const std::vector<CharacteristicPath>& 
 }
 
 // Starting geometry of a double enveloping (Step 3); see the header.
+constexpr int kNormalSmoothingSweeps = 4;  // Laplacian sweeps over the primitive boundary normals
+constexpr int kOuterRelaxSweeps = 3;       // Laplacian sweeps of the outer Surface nodes on their patches
+constexpr double kOuterRelaxFraction = 0.5;  // fraction of the move to the neighbour average per sweep
+constexpr double kRayReachEdges = 4.0;      // rays give up beyond this many mean edge lengths
+
+// First point where the ray from `from` along unit `dir` meets the surface (sphere tracing on the
+// signed distance, from inside the solid); false when it leaves the solid first or goes too far.
+bool ray_to_surface(const Domain& domain, const Vec3& from, const Vec3& dir, double reach, double tol, Vec3& hit) {
+  double t = 0.0;
+  for (int it = 0; it < 64 && t <= reach; ++it) {
+    const Vec3 p = from + t * dir;
+    const double s = domain.signed_distance(p);
+    if (std::abs(s) <= tol) {
+      hit = p;
+      return true;
+    }
+    if (s > 0.0) return false;  // started outside (or overshot): no inside ray to follow
+    t += std::max(-s, tol);
+  }
+  return false;
+}
+
 void place_double(HexMesh& m, const EnvelopeLayer& step1, const std::vector<BoundaryQuad>& step1_quads,
                   const EnvelopeLayer& step2, int primitive_nodes, int primitive_hexes, const Domain& domain,
                   const EnvelopeOptions& options) {
   const int n1 = step1.mesh.node_count();
+  const int step1_hexes = step1.mesh.hex_count();
   std::vector<char> slit_node(primitive_nodes, 0);  // primitive node still on the boundary after Step 1
   for (const auto& q : step1_quads)
     for (int v : q.nodes)
       if (v < primitive_nodes) slit_node[v] = 1;
 
-  // Base points of the Step-1 top nodes.
+  // Base points of the Step-1 top nodes, and the outward normals of the primitive boundary (the
+  // bottom quads of the Step-1 hexes, counter-clockwise seen from their top: the diagonal cross
+  // product points out, with length twice the area).
   std::vector<Vec3> dir_sum(n1, Vec3::Zero());
   std::vector<double> length_sum(n1, 0.0);
   std::vector<int> length_count(n1, 0);
-  for (int h = primitive_hexes; h < step1.mesh.hex_count(); ++h) {
+  std::vector<Vec3> normal(primitive_nodes, Vec3::Zero());
+  std::vector<std::vector<int>> boundary_neighbours(primitive_nodes);
+  double edge_sum = 0.0;
+  int edge_count = 0;
+  for (int h = primitive_hexes; h < step1_hexes; ++h) {
     const Hex& hex = step1.mesh.hexes[h];
     Vec3 centroid = Vec3::Zero();
     for (int k = 0; k < 4; ++k) centroid += 0.25 * m.positions[hex[k]];
+    const Vec3 n = (m.positions[hex[2]] - m.positions[hex[0]]).cross(m.positions[hex[3]] - m.positions[hex[1]]);
     for (int k = 0; k < 4; ++k) {
       const int t = hex[k + 4], v = hex[k];
+      normal[v] += n;
+      boundary_neighbours[v].push_back(hex[(k + 1) % 4]);
       const Vec3 d = centroid - m.positions[v];
       if (d.norm() > 0.0) dir_sum[t] += d.normalized();
       for (int w : {hex[(k + 1) % 4], hex[(k + 3) % 4]}) {
         length_sum[t] += (m.positions[w] - m.positions[v]).norm();
         ++length_count[t];
       }
+      edge_sum += (m.positions[hex[(k + 1) % 4]] - m.positions[v]).norm();
+      ++edge_count;
     }
   }
+  const double mean_edge = edge_count > 0 ? edge_sum / edge_count : 1.0;
+  // Smoothed normals: on a staircase the raw normals of neighbouring nodes differ by 90 degrees,
+  // and closest points (or raw-normal rays) of neighbours cross there; smoothed ones fan out.
+  for (auto& nb : boundary_neighbours) {
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+  }
+  for (Vec3& n : normal)
+    if (n.norm() > 0.0) n.normalize();
+  for (int sweep = 0; sweep < kNormalSmoothingSweeps; ++sweep) {
+    std::vector<Vec3> next = normal;
+    for (int v = 0; v < primitive_nodes; ++v) {
+      if (boundary_neighbours[v].empty()) continue;
+      Vec3 avg = Vec3::Zero();
+      for (int w : boundary_neighbours[v]) avg += normal[w];
+      const Vec3 n = normal[v] + avg / static_cast<double>(boundary_neighbours[v].size());
+      if (n.norm() > 1e-9) next[v] = n.normalized();
+    }
+    normal.swap(next);
+  }
+
   // Outer nodes over slit nodes first: the outer nodes of the slit's sides start from them.
   std::vector<int> outer_of(n1, -1);
   for (int o = n1; o < m.node_count(); ++o) outer_of[step2.stands_over[o]] = o;
   for (int v = 0; v < primitive_nodes; ++v)
     if (outer_of[v] >= 0) m.positions[outer_of[v]] = constraint_target(domain, m.positions[v], m.constraints[outer_of[v]]);
+  std::vector<Vec3> inner_of(n1, Vec3::Zero());
   for (int t = primitive_nodes; t < n1; ++t) {
     const int v = step1.stands_over[t];
     Vec3 inner = m.positions[v];  // base point of the Step-1 node
@@ -352,10 +409,43 @@ void place_double(HexMesh& m, const EnvelopeLayer& step1, const std::vector<Boun
       const Vec3 shift = options.slit_offset_fraction * (length_sum[t] / length_count[t]) * dir_sum[t].normalized();
       inner += shift;
       query = m.positions[outer_of[v]] + shift;
+    } else if (normal[v].norm() > 0.0) {
+      // Seek the target from where the smoothed normal meets the surface, not from v itself.
+      Vec3 hit;
+      if (ray_to_surface(domain, inner, normal[v], kRayReachEdges * mean_edge, 1e-3 * mean_edge, hit)) query = hit;
     }
-    Vec3 outer = inner;
-    if (outer_of[t] >= 0) outer = m.positions[outer_of[t]] = constraint_target(domain, query, m.constraints[outer_of[t]]);
-    m.positions[t] = inner + options.first_layer_fraction * (outer - inner);
+    inner_of[t] = inner;
+    if (outer_of[t] >= 0) m.positions[outer_of[t]] = constraint_target(domain, query, m.constraints[outer_of[t]]);
+  }
+  // Relax the outer Surface nodes over Step-1 nodes on their patches (neighbours across the top
+  // faces of the Step-2 hexes, Jacobi sweeps: order-independent).
+  std::vector<std::vector<int>> outer_neighbours(m.node_count());
+  for (int h = step1_hexes; h < m.hex_count(); ++h)
+    for (int k = 0; k < 4; ++k) outer_neighbours[m.hexes[h][4 + k]].push_back(m.hexes[h][4 + (k + 1) % 4]),
+                                    outer_neighbours[m.hexes[h][4 + (k + 1) % 4]].push_back(m.hexes[h][4 + k]);
+  std::vector<int> relaxed;
+  for (int t = primitive_nodes; t < n1; ++t) {
+    const int o = outer_of[t];
+    if (o < 0 || m.constraints[o].role != NodeRole::Surface || slit_node[step1.stands_over[t]]) continue;
+    auto& nb = outer_neighbours[o];
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+    if (!nb.empty()) relaxed.push_back(o);
+  }
+  for (int sweep = 0; sweep < kOuterRelaxSweeps; ++sweep) {
+    std::vector<Vec3> next(relaxed.size());
+    for (size_t i = 0; i < relaxed.size(); ++i) {
+      const int o = relaxed[i];
+      Vec3 avg = Vec3::Zero();
+      for (int w : outer_neighbours[o]) avg += m.positions[w];
+      avg /= static_cast<double>(outer_neighbours[o].size());
+      next[i] = constraint_target(domain, m.positions[o] + kOuterRelaxFraction * (avg - m.positions[o]), m.constraints[o]);
+    }
+    for (size_t i = 0; i < relaxed.size(); ++i) m.positions[relaxed[i]] = next[i];
+  }
+  for (int t = primitive_nodes; t < n1; ++t) {
+    const Vec3 outer = outer_of[t] >= 0 ? m.positions[outer_of[t]] : inner_of[t];
+    m.positions[t] = inner_of[t] + options.first_layer_fraction * (outer - inner_of[t]);
   }
 }
 

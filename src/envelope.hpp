@@ -49,7 +49,13 @@
 // (constraint_target()) and every Step-1 node first_layer_fraction of the way from its inner base
 // point to its outer node, so both layers start with real thickness:
 //   - outer node over a primitive node v (a slit node): target of its role seen from v;
-//   - Step-1 node of a sector of a non-slit node v: inner base v, outer node's target seen from v;
+//   - Step-1 node of a sector of a non-slit node v: inner base v, outer node's target seen from
+//     where the ray from v along its smoothed outward normal (area-weighted normals of the
+//     primitive boundary quads, a few Laplacian sweeps) meets the surface, or from v if it does
+//     not within a few edge lengths: closest points seen from the nodes of a staircase cross on
+//     concave corners, rays along smoothed normals fan out; then the outer Surface nodes over
+//     non-slit nodes take a few Jacobi sweeps of Laplacian relaxation, each projected back onto
+//     their patch, before the Step-1 nodes are placed;
 //   - Step-1 node of a sector of a slit node v: both ends shift into the sector (the mean of the
 //     directions from v to the centres of the sector's quads) by slit_offset_fraction of the mean
 //     edge length at v: inner base v + shift, outer target seen from (v's outer node) + shift.

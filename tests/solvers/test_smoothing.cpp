@@ -100,9 +100,14 @@ TEST(Smoothing, FlatPillowedBoxEndsValidOnFacesEdgesAndCorners) {
   EXPECT_LE(r.snapped_nodes, 26);
   for (int v = 0; v < m.node_count(); ++v) {
     const NodeConstraint c = m.constraints[v];
-    if (c.role == NodeRole::Junction) EXPECT_EQ(m.positions[v], box.junction_position(c.id)) << "node " << v;
-    if (c.role != NodeRole::Interior) EXPECT_NEAR(box.signed_distance(m.positions[v]), 0.0, 1e-12) << "node " << v;
-    if (c.role == NodeRole::Interior) EXPECT_LT(box.signed_distance(m.positions[v]), -0.05) << "node " << v;
+    if (c.role == NodeRole::Junction) {
+      EXPECT_EQ(m.positions[v], box.junction_position(c.id)) << "node " << v;
+    }
+    if (c.role != NodeRole::Interior) {
+      EXPECT_NEAR(box.signed_distance(m.positions[v]), 0.0, 1e-12) << "node " << v;
+    } else {
+      EXPECT_LT(box.signed_distance(m.positions[v]), -0.05) << "node " << v;
+    }
   }
   EXPECT_LT(max_violation(m, box), 1e-12);
 }
@@ -121,8 +126,11 @@ TEST(Smoothing, FlatPillowedBlockFitsASphere) {
   EXPECT_EQ(r.constrained_nodes, 6 * 16 + 2);  // the boundary nodes of a 4^3 block
   for (int v = 0; v < m.node_count(); ++v) {
     const double d = ball.signed_distance(m.positions[v]);
-    if (m.constraints[v].role == NodeRole::Surface) EXPECT_NEAR(d, 0.0, 1e-12) << "node " << v;
-    else EXPECT_LT(d, -0.1) << "node " << v;
+    if (m.constraints[v].role == NodeRole::Surface) {
+      EXPECT_NEAR(d, 0.0, 1e-12) << "node " << v;
+    } else {
+      EXPECT_LT(d, -0.1) << "node " << v;
+    }
   }
 }
 
