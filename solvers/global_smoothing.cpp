@@ -1,9 +1,11 @@
 // The global method: a Ceres problem whose parameter blocks are the free node positions (the
-// mesh's own storage), with a residual block per hex corner (one shared cost function) and a
-// penalty block per constrained node. xi and delta are read through pointers, so every penalty
+// mesh's own storage), with a residual block per hex corner (one shared cost function), one per
+// hex for its centre frame (untangled too; guarded in the pure phase) and a penalty block per
+// constrained node. xi and delta are read through pointers, so every penalty
 // step re-solves the same problem; the untangling and the pure phase have one problem each.
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -62,6 +64,64 @@ class UntangleCornerCost final : public ceres::SizedCostFunction<kUntangleResidu
   const double* delta_;
 };
 
+// The centre frame of a hex (Verdict's principal axes / 4): axis k is sum_i kCentreSign[k][i] x_i / 4.
+constexpr int kCentreSign[3][8] = {
+    {-1, 1, 1, -1, -1, 1, 1, -1}, {-1, -1, 1, 1, -1, -1, 1, 1}, {-1, -1, -1, -1, 1, 1, 1, 1}};
+
+void centre_axes(double const* const* p, double e[3][3]) {
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j) {
+      double sum = 0.0;
+      for (int i = 0; i < 8; ++i) sum += kCentreSign[k][i] * p[i][j];
+      e[k][j] = 0.25 * sum;
+    }
+}
+
+// Untangling of the hex centre: the corner untangling residual of the centre frame, so that a hex
+// whose corners are all positive but whose centre is not (Verdict Jacobian < 0) untangles too.
+class UntangleCentreCost final : public ceres::SizedCostFunction<kUntangleResiduals, 3, 3, 3, 3, 3, 3, 3, 3> {
+ public:
+  explicit UntangleCentreCost(const double* delta) : delta_(delta) {}
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    double e[3][3];
+    centre_axes(p, e);
+    const double origin[3] = {0.0, 0.0, 0.0};
+    EdgeDerivatives d[kUntangleResiduals];
+    untangle_corner_residual_and_derivatives(origin, e[0], e[1], e[2], *delta_, r, jacobians ? d : nullptr);
+    if (jacobians)
+      for (int i = 0; i < 8; ++i)
+        if (jacobians[i])
+          for (int j = 0; j < 3; ++j) {
+            double sum = 0.0;
+            for (int k = 0; k < 3; ++k) sum += kCentreSign[k][i] * d[0][k][j];
+            jacobians[i][j] = 0.25 * sum;
+          }
+    return true;
+  }
+
+ private:
+  const double* delta_;
+};
+
+// The pure phase's guard of the hex centre: a zero residual whose evaluation fails when the centre
+// determinant is not positive, so Ceres rejects a step that would make the Verdict Jacobian <= 0
+// (the corner residuals already reject inverted corners).
+class CentreGuardCost final : public ceres::SizedCostFunction<1, 3, 3, 3, 3, 3, 3, 3, 3> {
+ public:
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    double e[3][3];
+    centre_axes(p, e);
+    const double det = e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
+                       e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) + e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0]);
+    if (!(det > 0.0)) return false;
+    r[0] = 0.0;
+    if (jacobians)
+      for (int i = 0; i < 8; ++i)
+        if (jacobians[i]) std::fill(jacobians[i], jacobians[i] + 3, 0.0);
+    return true;
+  }
+};
+
 // Reports progress and, while untangling, stops as soon as every corner Jacobian is positive: from
 // there the pure metric takes over (the regularised one is only a way out of the tangle).
 class IterationWatch final : public ceres::IterationCallback {
@@ -102,13 +162,15 @@ class GlobalSolver final : public StepSolver {
           std::make_unique<ceres::AutoDiffCostFunction<ConditionCornerFunctor, kConditionResiduals, 3, 3, 3, 3>>(
               new ConditionCornerFunctor{});
     untangle_cost_ = std::make_unique<UntangleCornerCost>(&delta_);
+    untangle_centre_cost_ = std::make_unique<UntangleCentreCost>(&delta_);
+    centre_guard_cost_ = std::make_unique<CentreGuardCost>();
     const double fd_step = 1e-6 * setup.edge_length;
     for (int v : setup.constrained_nodes)
       penalties_.push_back(std::make_unique<PenaltyCost>(domain, mesh.constraints[v], &weight_, fd_step));
   }
 
   int residual_blocks() const override {
-    return static_cast<int>(setup_.corners.size() + setup_.constrained_nodes.size());
+    return static_cast<int>(setup_.corners.size() + setup_.hexes.size() + setup_.constrained_nodes.size());
   }
 
   SolveOutcome solve(double xi, double delta) override {
@@ -116,11 +178,11 @@ class GlobalSolver final : public StepSolver {
     weight_ = std::sqrt(xi) / setup_.edge_length;
     ceres::Problem* problem = nullptr;
     if (delta > 0.0) {
-      if (!untangle_) untangle_ = build(untangle_cost_.get());
+      if (!untangle_) untangle_ = build(untangle_cost_.get(), untangle_centre_cost_.get());
       problem = untangle_.get();
     } else {
       untangle_.reset();
-      if (!pure_) pure_ = build(pure_cost_.get());
+      if (!pure_) pure_ = build(pure_cost_.get(), centre_guard_cost_.get());
       problem = pure_.get();
     }
     ceres::Solver::Options o;
@@ -169,11 +231,16 @@ class GlobalSolver final : public StepSolver {
   }
 
  private:
-  std::unique_ptr<ceres::Problem> build(ceres::CostFunction* corner_cost) {
+  std::unique_ptr<ceres::Problem> build(ceres::CostFunction* corner_cost, ceres::CostFunction* centre_cost) {
     auto problem = std::make_unique<ceres::Problem>(problem_options());
     auto block = [&](int v) { return mesh_.positions[v].data(); };
     for (const auto& c : setup_.corners)
       problem->AddResidualBlock(corner_cost, nullptr, block(c[0]), block(c[1]), block(c[2]), block(c[3]));
+    for (int id : setup_.hexes) {
+      const Hex& h = mesh_.hexes[id];
+      problem->AddResidualBlock(centre_cost, nullptr, block(h[0]), block(h[1]), block(h[2]), block(h[3]), block(h[4]),
+                                block(h[5]), block(h[6]), block(h[7]));
+    }
     for (size_t i = 0; i < setup_.constrained_nodes.size(); ++i)
       problem->AddResidualBlock(penalties_[i].get(), nullptr, block(setup_.constrained_nodes[i]));
     std::vector<double*> blocks;
@@ -192,6 +259,7 @@ class GlobalSolver final : public StepSolver {
   double delta_ = 0.0;   // read by the untangling functor
   double weight_ = 1.0;  // sqrt(xi) / L, read by the penalty blocks
   std::unique_ptr<ceres::CostFunction> pure_cost_, untangle_cost_;
+  std::unique_ptr<ceres::CostFunction> untangle_centre_cost_, centre_guard_cost_;  // one block per hex of setup.hexes
   std::vector<std::unique_ptr<ceres::CostFunction>> penalties_;
   // Declared after the cost functions: destroyed first.
   std::unique_ptr<ceres::Problem> untangle_, pure_;

@@ -28,13 +28,8 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
 }
 
 bool any_hex_inverted_at(const HexMesh& mesh, const std::vector<std::vector<int>>& hexes_of, int v) {
-  for (int h : hexes_of[v]) {
-    const Hex& hx = mesh.hexes[h];
-    for (int c = 0; c < 8; ++c) {
-      const auto& nb = kCornerNeighbours[c];
-      if (corner_det(mesh, {hx[c], hx[nb[0]], hx[nb[1]], hx[nb[2]]}) <= 0.0) return true;
-    }
-  }
+  for (int h : hexes_of[v])
+    if (hex_inverted(mesh, mesh.hexes[h])) return true;
   return false;
 }
 

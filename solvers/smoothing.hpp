@@ -6,9 +6,10 @@
 // (constraint_target()), and L the mean edge length. The penalty constant xi grows step by step
 // (sequential unconstrained minimisation); the targets follow the nodes inside every evaluation.
 //
-// Untangling: a mesh with flat or inverted corners (where Oddy is infinite) is first minimised with
-// the regularised mean ratio of Escobar et al. (finite through inversion; solvers/oddy_residual.hpp),
-// round by round with a shrinking regularisation, until every corner Jacobian is positive; a tangle
+// Untangling: a mesh with flat or inverted corners or hex centres (Oddy is infinite at a corner)
+// is first minimised with the regularised mean ratio of Escobar et al. (finite through inversion;
+// solvers/oddy_residual.hpp), round by round with a shrinking regularisation, until every corner
+// and centre Jacobian (Verdict's nine points) is positive; a tangle
 // that kept nodes pin in place gets one more layer of free nodes around it. Then the pure metric
 // takes over and any step that would invert a corner is rejected, so the mesh stays valid. xi only
 // grows once the mesh is valid (a stiff penalty would pin a tangled boundary). Stops when every
@@ -122,7 +123,7 @@ struct SmoothingStepReport {
   double mean_violation_relative = 0.0;  // mean of the same
   double min_scaled_jacobian = 0.0;   // Verdict hex scaled Jacobian (8 corners + centre), min over hexes
   double mean_scaled_jacobian = 0.0;  // mean over hexes
-  int inverted_hexes = 0;             // hexes with a corner determinant <= 0
+  int inverted_hexes = 0;             // hexes with a corner or the centre determinant <= 0 (Verdict Jacobian <= 0)
   int iterations = 0;                 // minimiser iterations (local: sweeps; Laplacian: iterations)
   int untangle_rounds = 0;            // regularised minimisations in this step
   int grown_layers = 0;               // hex layers freed around a remaining tangle (untangle_grow_layers)
@@ -137,7 +138,7 @@ struct SmoothingReport {
   std::string reason;  // why it stopped, in words
   int free_nodes = 0;         // nodes optimised
   int constrained_nodes = 0;  // nodes with a junction / curve / surface constraint
-  int residual_blocks = 0;    // corner residual blocks (+ one penalty block per constrained node)
+  int residual_blocks = 0;    // corner blocks (+ one centre block per hex, global method; + one penalty block per constrained node)
   double mean_edge_length_world = 0.0;  // L
   int snapped_nodes = 0;  // nodes put exactly on their targets at the end
   // The mesh at the end (after snapping).

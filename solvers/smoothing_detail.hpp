@@ -18,6 +18,7 @@ struct Setup {
   std::vector<std::uint8_t> is_free;   // per node: optimised (1) or kept (0)
   std::vector<int> free_nodes;         // ascending ids
   std::vector<CornerNodes> corners;    // corners with at least one free node (hex order, corner order)
+  std::vector<int> hexes;              // ids of the hexes with at least one free node, ascending
   std::vector<int> constrained_nodes;  // ascending ids of nodes with a non-interior constraint
   std::vector<int> edge_offsets, edge_neighbours;  // CSR: unique hex-edge neighbours of each node
   double edge_length = 1.0;  // L: mean length of the non-degenerate hex edges at the start
@@ -29,13 +30,20 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
 
 // Rebuilds free_nodes and corners from is_free.
 void collect_free(const HexMesh& mesh, Setup& setup);
-// Frees every node of every hex that shares a node with an inverted hex (one more hex layer
+// Frees every node of every hex that shares a node with an inverted hex (hex_inverted()) (one more hex layer
 // around the tangle); returns how many nodes were added.
 int free_around_inverted(const HexMesh& mesh, Setup& setup);
 
 // Corner determinant det(A) in world units cubed.
 double corner_det(const HexMesh& mesh, const CornerNodes& c);
-// Smallest corner determinant over setup.corners, in units of L^3 (+inf if there are none).
+// Determinant of the hex's centre frame (Verdict's principal axes X_k / 4: the mean of the four
+// edges along each local axis), world units cubed: Verdict's Jacobian at the centre. A hex can
+// have every corner positive and a negative centre (it then has scaled Jacobian < 0).
+double centre_det(const HexMesh& mesh, const Hex& h);
+// Some corner or the centre determinant <= 0 (Verdict Jacobian <= 0).
+bool hex_inverted(const HexMesh& mesh, const Hex& h);
+// Smallest corner determinant over setup.corners and centre determinant over setup.hexes, in
+// units of L^3 (+inf if there are none).
 double min_corner_det_relative(const HexMesh& mesh, const Setup& setup);
 
 struct Measures {
@@ -44,7 +52,7 @@ struct Measures {
   double mean_violation_relative = 0.0;
   double min_scaled_jacobian = 0.0;   // src/quality.hpp; a degenerate hex (Verdict sentinel) counts as 0
   double mean_scaled_jacobian = 0.0;
-  int inverted_hexes = 0;  // a corner determinant <= 0
+  int inverted_hexes = 0;  // hex_inverted(): a corner or the centre determinant <= 0
 };
 Measures measure(const HexMesh& mesh, const Domain& domain, const Setup& setup, const SmoothingOptions& options);
 

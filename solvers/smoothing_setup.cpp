@@ -59,6 +59,22 @@ double corner_det(const HexMesh& mesh, const CornerNodes& c) {
   return (mesh.positions[c[1]] - o).dot((mesh.positions[c[2]] - o).cross(mesh.positions[c[3]] - o));
 }
 
+double centre_det(const HexMesh& mesh, const Hex& h) {
+  const auto x = [&](int k) -> const Vec3& { return mesh.positions[h[k]]; };
+  const Vec3 a = 0.25 * (x(1) - x(0) + x(2) - x(3) + x(5) - x(4) + x(6) - x(7));
+  const Vec3 b = 0.25 * (x(3) - x(0) + x(2) - x(1) + x(7) - x(4) + x(6) - x(5));
+  const Vec3 c = 0.25 * (x(4) - x(0) + x(5) - x(1) + x(6) - x(2) + x(7) - x(3));
+  return a.dot(b.cross(c));
+}
+
+bool hex_inverted(const HexMesh& mesh, const Hex& h) {
+  for (int c = 0; c < 8; ++c) {
+    const auto& nb = kCornerNeighbours[c];
+    if (corner_det(mesh, {h[c], h[nb[0]], h[nb[1]], h[nb[2]]}) <= 0.0) return true;
+  }
+  return centre_det(mesh, h) <= 0.0;
+}
+
 Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options) {
   check_input(mesh, domain);
   Setup s;
@@ -123,12 +139,7 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
     for (int v = 0; v < n; ++v) s.is_free[v] = depth[v] >= 0;
     // An inverted hex deep inside must be able to move: free its nodes.
     for (const Hex& h : mesh.hexes) {
-      bool bad = false;
-      for (int c = 0; c < 8 && !bad; ++c) {
-        const auto& nb = kCornerNeighbours[c];
-        bad = corner_det(mesh, {h[c], h[nb[0]], h[nb[1]], h[nb[2]]}) <= 0.0;
-      }
-      if (!bad) continue;
+      if (!hex_inverted(mesh, h)) continue;
       for (int v : h) s.is_free[v] = 1;
     }
   }
@@ -142,24 +153,24 @@ void collect_free(const HexMesh& mesh, Setup& s) {
   for (int v = 0; v < mesh.node_count(); ++v)
     if (s.is_free[v]) s.free_nodes.push_back(v);
   s.corners.clear();
-  for (const Hex& h : mesh.hexes)
+  s.hexes.clear();
+  for (int id = 0; id < mesh.hex_count(); ++id) {
+    const Hex& h = mesh.hexes[id];
+    bool any = false;
     for (int c = 0; c < 8; ++c) {
       const auto& nb = kCornerNeighbours[c];
       const CornerNodes cn{h[c], h[nb[0]], h[nb[1]], h[nb[2]]};
-      if (s.is_free[cn[0]] || s.is_free[cn[1]] || s.is_free[cn[2]] || s.is_free[cn[3]]) s.corners.push_back(cn);
+      if (s.is_free[cn[0]] || s.is_free[cn[1]] || s.is_free[cn[2]] || s.is_free[cn[3]]) s.corners.push_back(cn), any = true;
     }
+    if (any) s.hexes.push_back(id);
+  }
 }
 
 int free_around_inverted(const HexMesh& mesh, Setup& s) {
   std::vector<std::uint8_t> near(mesh.node_count(), 0);  // nodes of inverted hexes
   for (const Hex& h : mesh.hexes)
-    for (int c = 0; c < 8; ++c) {
-      const auto& nb = kCornerNeighbours[c];
-      if (corner_det(mesh, {h[c], h[nb[0]], h[nb[1]], h[nb[2]]}) <= 0.0) {
-        for (int v : h) near[v] = 1;
-        break;
-      }
-    }
+    if (hex_inverted(mesh, h))
+      for (int v : h) near[v] = 1;
   int added = 0;
   for (const Hex& h : mesh.hexes) {
     bool touches = false;
@@ -175,6 +186,7 @@ int free_around_inverted(const HexMesh& mesh, Setup& s) {
 double min_corner_det_relative(const HexMesh& mesh, const Setup& setup) {
   double m = std::numeric_limits<double>::infinity();
   for (const auto& c : setup.corners) m = std::min(m, corner_det(mesh, c));
+  for (int h : setup.hexes) m = std::min(m, centre_det(mesh, mesh.hexes[h]));
   const double l3 = setup.edge_length * setup.edge_length * setup.edge_length;
   return m / l3;
 }
@@ -210,14 +222,7 @@ Measures measure(const HexMesh& mesh, const Domain& domain, const Setup& setup, 
     if (is_verdict_sentinel(QualityMetric::ScaledJacobian, sj)) sj = 0.0;
     m.min_scaled_jacobian = std::min(m.min_scaled_jacobian, sj);
     sj_sum += sj;
-    const Hex& hx = mesh.hexes[h];
-    for (int c = 0; c < 8; ++c) {
-      const auto& nb = kCornerNeighbours[c];
-      if (corner_det(mesh, {hx[c], hx[nb[0]], hx[nb[1]], hx[nb[2]]}) <= 0.0) {
-        ++m.inverted_hexes;
-        break;
-      }
-    }
+    if (hex_inverted(mesh, mesh.hexes[h])) ++m.inverted_hexes;
   }
   if (!mesh.hexes.empty()) m.mean_scaled_jacobian = sj_sum / mesh.hex_count();
   return m;

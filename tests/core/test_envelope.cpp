@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 
 #include "src/common/errors.hpp"
 #include "src/envelope.hpp"
+#include "src/quality.hpp"
 #include "src/mesh_topology.hpp"
 #include "support/envelope_domain.hpp"
 #include "support/grid_mesh.hpp"
@@ -486,4 +488,47 @@ TEST(EnvelopeErrors, BrokenInputIsAnInvariantError) {
   const HexMesh cube = test::block_mesh(1, 1, 1);
   EXPECT_THROW(envelope(cube, {{0, {0, 7}, false}}, nullptr, {}), InvariantError);
   EXPECT_THROW(envelope_mode2(cube, {{0, {0, 99}, false}}), InvariantError);
+}
+
+TEST(EnvelopeGeometry, StaircaseInACylinderStartsWithFewInvertedHexes) {
+  // A voxel staircase (the cells of a 12 x 12 x 4 grid whose corners lie within 5 of the axis)
+  // inside a 24-sided prism of radius 5.6 around it, grown 0.5 at both ends; every primitive
+  // boundary node on its closest patch, no paths (so the rims are sharp edges nobody slits).
+  // Closest points seen from the staircase nodes cross where the top / bottom faces meet the
+  // steps: 96 of the 496 new hexes started inverted; targets sought along smoothed normals and
+  // relaxed on their patches leave 16, all Step-1 hexes at the rims.
+  constexpr int kSides = 24;
+  constexpr double kRadius = 5.6, kCentre = 6.0;
+  std::vector<test::EnvelopePrismDomain::Point2> polygon;
+  for (int k = 0; k < kSides; ++k) {
+    const double a = 2.0 * 3.14159265358979323846 * (k + 0.5) / kSides;
+    polygon.push_back({kCentre + kRadius * std::cos(a), kCentre + kRadius * std::sin(a)});
+  }
+  const test::EnvelopePrismDomain domain(polygon, -0.5, 4.5);
+  auto within = [&](double x, double y) { return std::hypot(x - kCentre, y - kCentre) <= 5.0; };
+  HexMesh m = test::block_mesh(12, 12, 4, 1.0, [&](int i, int j, int) {
+    return within(i, j) && within(i + 1, j) && within(i, j + 1) && within(i + 1, j + 1);
+  });
+  m.constraints.assign(m.positions.size(), {});
+  for (const BoundaryQuad& q : boundary_quads(m))
+    for (int v : q.nodes) m.constraints[v] = {NodeRole::Surface, domain.closest_patch(m.positions[v])};
+  const EnvelopeResult r = envelope(m, {}, &domain, {});
+  expect_invariants(r.mesh, r.paths, 2);
+  EXPECT_GT(r.report.new_hexes, 300);
+  // Away from the rims every new hex starts positive.
+  int side_wall = 0, side_wall_positive = 0;
+  for (int h = m.hex_count(); h < r.mesh.hex_count(); ++h) {
+    const HexCorners x = hex_corners(r.mesh, h);
+    double z_lo = 1e9, z_hi = -1e9;
+    for (const Vec3& p : x) z_lo = std::min(z_lo, p.z()), z_hi = std::max(z_hi, p.z());
+    if (z_lo < 0.5 || z_hi > 3.5) continue;
+    ++side_wall;
+    side_wall_positive += hex_jacobian(x) > 0.0;
+  }
+  EXPECT_GT(side_wall, 50);
+  EXPECT_EQ(side_wall_positive, side_wall);
+  EXPECT_GT(r.report.new_hexes_positive_jacobians, 0.95 * r.report.new_hexes);
+  for (int v = 0; v < r.mesh.node_count(); ++v)
+    if (r.mesh.constraints[v].role == NodeRole::Surface)
+      EXPECT_NEAR(domain.signed_distance(r.mesh.positions[v]), 0.0, 1e-9) << "node " << v;
 }
