@@ -775,11 +775,33 @@ Evaluation evaluate(const Boundary& B, const Attempt& at, const std::vector<Curv
     const int p = closest_patch_of_quad[q];
     if (p >= 0 && p < patch_count) ++votes[ev.region_of_quad[q]][p];
   }
+  // A region's patch must lie beside every curve that bounds it: the patches next to
+  // all its bounding curves are the candidates, and the votes only choose among them. The votes
+  // alone fail on a wall about a cell high (the strip between two paths): its quads, one to one and
+  // a half cells inside, are closer to the faces above and below the wall than to the wall itself.
+  std::vector<std::vector<char>> candidate(ev.regions);  // empty: no bounding curve with known sides
+  for (int e = 0; e < static_cast<int>(B.edges.size()); ++e) {
+    const int c = ev.edge_curve[e];
+    if (c < 0) continue;
+    const CharacteristicCurve& cv = *curves[c].curve;
+    if (cv.patch_left < 0 || cv.patch_right < 0 || cv.patch_left >= patch_count || cv.patch_right >= patch_count)
+      continue;
+    for (int q : {B.edges[e].q0, B.edges[e].q1}) {
+      std::vector<char>& cand = candidate[ev.region_of_quad[q]];
+      if (cand.empty()) cand.assign(patch_count, 1);
+      for (int p = 0; p < patch_count; ++p)
+        if (p != cv.patch_left && p != cv.patch_right) cand[p] = 0;
+    }
+  }
   ev.patch_of_region.assign(ev.regions, -1);
   for (int r = 0; r < ev.regions; ++r) {
+    const std::vector<char>& cand = candidate[r];
+    const bool constrained = std::find(cand.begin(), cand.end(), 1) != cand.end();
     int best = -1;
-    for (int p = 0; p < patch_count; ++p)
-      if (votes[r][p] > 0 && (best < 0 || votes[r][p] > votes[r][best])) best = p;
+    for (int p = 0; p < patch_count; ++p) {
+      if (constrained && !cand[p]) continue;
+      if ((votes[r][p] > 0 || constrained) && (best < 0 || votes[r][p] > votes[r][best])) best = p;
+    }
     ev.patch_of_region[r] = best;
   }
   ev.patches.assign(patch_count, {});

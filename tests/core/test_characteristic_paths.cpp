@@ -424,3 +424,29 @@ TEST(CharacteristicPathsReal, CrankshaftQuarter) {
   EXPECT_EQ(c.nodes.report.regions, c.features.patch_count);
   for (const auto& p : c.nodes.report.patches) EXPECT_EQ(p.regions, 1);
 }
+
+TEST(CharacteristicPathsReal, WallAboutACellHighKeepsItsOwnPatch) {
+  // The T-slot's lips: the neck wall x = 2.25, 1.0 high, is 3.3 cells of 0.3 high, but the primitive
+  // mesh (gap 0.5 cell) keeps only 2 of them, so the wall's region is the strip between the paths of
+  // its two edges, 0.45 inside the wall and only 0.35 below the lip's top and above the slot's
+  // ceiling. Votes of closest patches alone gave the strip the ceiling's patch (5 failures).
+  GridOptions o;
+  o.cells_along_longest = 20;
+  const RealCase c = run_real(shapes::generate_shape("t_slot_block", {}), {1, 0, 0}, o);
+  EXPECT_TRUE(c.nodes.report.ok()) << failures(c.nodes.report);
+  expect_real_consistent(c);
+  EXPECT_EQ(c.nodes.report.regions, c.features.patch_count);
+  for (const auto& p : c.nodes.report.patches) EXPECT_EQ(p.regions, 1) << "patch " << p.patch;
+  // Every Surface node of the primitive's face under the lip (x = 1.8, between the paths at y = 3.2
+  // and 3.8) lies on the neck wall's patch.
+  const int wall = c.domain->closest_patch(Vec3(2.25, 3.5, 3.0));
+  int on_strip = 0;
+  for (int v = 0; v < c.primitive.mesh.node_count(); ++v) {
+    const Vec3& p = c.primitive.mesh.positions[v];
+    const NodeConstraint& k = c.primitive.mesh.constraints[v];
+    if (k.role != NodeRole::Surface || p.x() < 1.6 || p.x() > 2.25 || p.y() < 3.3 || p.y() > 3.7) continue;
+    ++on_strip;
+    EXPECT_EQ(k.id, wall) << "node " << v << " at " << p.transpose();
+  }
+  EXPECT_GT(on_strip, 0);
+}
