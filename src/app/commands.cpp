@@ -48,6 +48,20 @@ void warn_about_feature_capture(const PipelineResult& r) {
     std::fprintf(stderr, "  - %s\n", failures[i].message.c_str());
 }
 
+// Valid but nearly flat hexes: most solvers reject or lock them, so a passing mesh still says so.
+constexpr double kNearlyFlatScaledJacobian = 0.05;
+
+void warn_about_nearly_flat(const QualitySummary& q) {
+  int nearly_flat = 0;
+  for (const HexQuality& h : q.per_hex)
+    if (h.scaled_jacobian > 0.0 && h.scaled_jacobian < kNearlyFlatScaledJacobian) ++nearly_flat;
+  if (nearly_flat == 0) return;
+  std::fprintf(stderr,
+               "hexforge: WARNING: %d hex(es) are nearly flat (0 < scaled Jacobian < %.2g, min %.3g); most FE "
+               "solvers reject or lock such elements (a feature narrower than a cell? try a smaller --cell-size)\n",
+               nearly_flat, kNearlyFlatScaledJacobian, q.scaled_jacobian.min);
+}
+
 }  // namespace
 
 void Commands::add_to(CLI::App& app) {
@@ -134,6 +148,7 @@ int Commands::run_mesh() {
   if (!report_path_.empty()) write_text_file_atomic(report_path_, pipeline_report_json(result, resolve_options(options)));
   std::cout << pipeline_summary_table(result) << "written: " << output_ << "\n";
   warn_about_feature_capture(result);
+  warn_about_nearly_flat(result.quality);
   if (result.quality.nonpositive_scaled_jacobian > 0) {
     std::fprintf(stderr,
                  "hexforge: WARNING: %d hex(es) have a non-positive scaled Jacobian (inverted or flat); "
@@ -165,6 +180,7 @@ int Commands::run_quality() {
   const QualitySummary q = summarize_quality(mesh);
   std::printf("%s: %d nodes, %d hexes\n", mesh_path_.c_str(), mesh.node_count(), mesh.hex_count());
   print_quality(q);
+  warn_about_nearly_flat(q);
   std::optional<FidelityReport> fidelity;
   if (!surface_path_.empty()) {
     SurfaceMesh surface = read_surface(surface_path_, {});
@@ -188,6 +204,10 @@ int Commands::run_scenario_command() {
     for (const auto& [k, v] : scenario.options) set_pipeline_option(options, k, v);
     write_text_file_atomic(out_dir_ + "/" + scenario.name + ".json",
                            pipeline_report_json(*outcome.result, resolve_options(options)));
+  }
+  if (outcome.result) {
+    warn_about_feature_capture(*outcome.result);
+    warn_about_nearly_flat(outcome.result->quality);
   }
   outcome.result.reset();  // the table needs the figures only
   std::cout << regression_table({outcome});

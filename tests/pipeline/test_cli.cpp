@@ -153,6 +153,36 @@ TEST(Cli, QualityOfAnInvertedMeshIsBelowQuality) {
   EXPECT_EQ(j.at("quality").at("nonpositive_scaled_jacobian").get<int>(), 2);
 }
 
+TEST(Cli, NearlyFlatHexesAreWarnedAboutButValid) {
+  ScratchDir dir;
+  HexMesh m = test::block_mesh(2, 1, 1, 1.0);
+  // Sheared by 30 (top nodes moved along x): valid, scaled Jacobian 1 / sqrt(1 + 30^2) = 0.033.
+  for (Vec3& p : m.positions)
+    if (p.z() == 1.0) p.x() += 30.0;
+  const std::string path = dir.file("sheared.vtu");
+  write_mesh(path, m);
+  auto r = run_hexforge("quality " + quoted(path), dir.file("out.txt"));
+  EXPECT_EQ(r.exit_code, kOk) << r.output;
+  EXPECT_NE(r.output.find("nearly flat"), std::string::npos) << r.output;
+
+  write_mesh(path, test::block_mesh(2, 1, 1, 1.0));
+  r = run_hexforge("quality " + quoted(path), dir.file("out2.txt"));
+  EXPECT_EQ(r.exit_code, kOk) << r.output;
+  EXPECT_EQ(r.output.find("nearly flat"), std::string::npos) << r.output;
+}
+
+TEST(Cli, RunScenarioWarnsAboutUncapturedFeatures) {
+  // The crank shaft at 20 cells (4.5 each): the collar's 6-long step and the 2-wide web strip
+  // beside it are narrower than the cells, so some curves and patches get no path or region.
+  ScratchDir dir;
+  const std::string folder = dir.file("coarse_crank");
+  fs::create_directories(folder);
+  test::write_text(folder + "/scenario.json",
+                   R"({"geometry": {"generator": "crankshaft_quarter"}, "options": {"cells": 20}})");
+  const auto r = run_hexforge("run " + quoted(folder) + " -q", dir.file("a.txt"));
+  EXPECT_NE(r.output.find("capture failure"), std::string::npos) << r.output;
+}
+
 TEST(Cli, QualityOfMissingMeshFails) {
   ScratchDir dir;
   const auto r = run_hexforge("quality " + quoted(dir.file("none.vtu")), dir.file("out.txt"));
