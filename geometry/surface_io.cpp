@@ -1,4 +1,4 @@
-// Format dispatch, whole-file reading, atomic writing and vertex welding.
+// Format dispatch, whole-file reading, writing (atomically: src/common/atomic_file.hpp) and vertex welding.
 #include "geometry/surface_io.hpp"
 
 #include <fcntl.h>
@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +16,7 @@
 #include <unordered_map>
 
 #include "geometry/surface_io_detail.hpp"
+#include "src/common/atomic_file.hpp"
 
 namespace hf {
 
@@ -195,26 +195,6 @@ std::string bytes_stl(const SurfaceMesh& s) {
   return out;
 }
 
-void write_atomically(const std::string& path, const std::string& bytes) {
-  static std::atomic<unsigned> counter{0};
-  std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw IoError(path + ": cannot create temporary file " + tmp + ": " + std::strerror(errno));
-  bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  ok = (std::fflush(f) == 0) && ok;
-  int err = errno;
-  ok = (std::fclose(f) == 0) && ok;
-  if (!ok) {
-    std::remove(tmp.c_str());
-    throw IoError(path + ": write failed: " + std::strerror(err));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    err = errno;
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot rename temporary file into place: " + std::strerror(err));
-  }
-}
-
 void check_options(const ReadOptions& opts) {
   if (!(opts.weld_tolerance_world >= 0.0) || !std::isfinite(opts.weld_tolerance_world))
     throw OptionError("weld_tolerance_world", "must be a finite number >= 0, got " +
@@ -306,10 +286,10 @@ void write_surface(const std::string& path, const SurfaceMesh& surface) {
         throw InvariantError("write_surface(" + path + "): triangle " + std::to_string(i) + " references vertex " +
                              std::to_string(id) + " of " + std::to_string(nv));
   switch (format) {
-    case SurfaceFormat::stl: write_atomically(path, bytes_stl(surface)); break;
-    case SurfaceFormat::obj: write_atomically(path, text_obj(surface)); break;
-    case SurfaceFormat::off: write_atomically(path, text_off(surface)); break;
-    case SurfaceFormat::ply: write_atomically(path, text_ply(surface)); break;
+    case SurfaceFormat::stl: write_bytes_atomically(path, bytes_stl(surface)); break;
+    case SurfaceFormat::obj: write_bytes_atomically(path, text_obj(surface)); break;
+    case SurfaceFormat::off: write_bytes_atomically(path, text_off(surface)); break;
+    case SurfaceFormat::ply: write_bytes_atomically(path, text_ply(surface)); break;
   }
 }
 

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -249,37 +248,6 @@ ExportSets build_export_sets(const HexMesh& mesh, const MeshWriteOptions& option
   for (NodeSet& n : s.patch_nodes) tidy(n.nodes);
   for (NodeSet& n : s.curve_nodes) tidy(n.nodes);
   return s;
-}
-
-void write_atomically(const std::string& path, const std::function<void(const std::string& temp_path)>& body) {
-  static std::atomic<unsigned> counter{0};
-  const std::string temp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-  try {
-    body(temp);
-  } catch (const Error&) {
-    std::remove(temp.c_str());
-    throw;
-  } catch (const std::exception& e) {
-    std::remove(temp.c_str());
-    throw IoError("cannot write " + path + ": " + e.what());
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(temp.c_str());
-    throw IoError("cannot write " + path + ": renaming the finished temporary file failed: " + std::strerror(err));
-  }
-}
-
-void write_text_atomically(const std::string& path, const std::function<void(std::ostream& out)>& body) {
-  write_atomically(path, [&](const std::string& temp) {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError("cannot create " + temp + " (for " + path + "): " + std::strerror(errno));
-    body(out);
-    out.flush();
-    if (!out) throw IoError("writing " + path + " failed (disk full?)");
-    out.close();
-    if (out.fail()) throw IoError("closing " + path + " failed (disk full?)");
-  });
 }
 
 std::string format_double(double v) {

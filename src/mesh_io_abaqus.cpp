@@ -30,7 +30,7 @@ void write_id_lines(std::ostream& out, const std::vector<int>& nodes) {
 
 void write_inp(const std::string& path, const HexMesh& mesh, const MeshWriteOptions& options) {
   const ExportSets sets = build_export_sets(mesh, options);
-  write_text_atomically(path, [&](std::ostream& out) {
+  write_stream_atomically(path, [&](std::ostream& out) {
     out << "*HEADING\n" << options.title << "\n";
     out << "** Written by hexforge. C3D8R; corner order 1-4 one face, 5-8 the opposite face, 5 above 1.\n";
     out << "*NODE, NSET=ALL_NODES\n";

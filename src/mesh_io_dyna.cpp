@@ -42,7 +42,7 @@ void write_k(const std::string& path, const HexMesh& mesh, const MeshWriteOption
   const ExportSets sets = build_export_sets(mesh, options);
   if (mesh.node_count() > 99999999 || mesh.hex_count() > 99999999)
     throw OptionError("format", "LS-DYNA fixed-width fields hold at most 99999999 nodes and elements");
-  write_text_atomically(path, [&](std::ostream& out) {
+  write_stream_atomically(path, [&](std::ostream& out) {
     out << "*KEYWORD\n*TITLE\n" << options.title << "\n";
     out << "$ Written by hexforge. Corner order N1-N4 one face, N5-N8 the opposite face, N5 above N1.\n";
     out << "*PART\nhexforge\n$#     pid     secid       mid\n         1         1         1\n";

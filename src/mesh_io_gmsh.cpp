@@ -31,7 +31,7 @@ void write_msh(const std::string& path, const HexMesh& mesh, const MeshWriteOpti
   const int n = mesh.node_count(), m = mesh.hex_count();
   const int surfaces = static_cast<int>(sets.patch_faces.size());
   const int volume_tag = 1;
-  write_text_atomically(path, [&](std::ostream& out) {
+  write_stream_atomically(path, [&](std::ostream& out) {
     out << "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
     // Physical tags: surface patch i -> i + 1 (dimension 2), the volume -> 1 (dimension 3).
     out << "$PhysicalNames\n" << surfaces + 1 << '\n';

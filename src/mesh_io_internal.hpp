@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "src/common/atomic_file.hpp"
 #include "src/mesh_io.hpp"
 
 namespace hf::mesh_io_detail {
@@ -35,11 +36,8 @@ struct ExportSets {
 void validate_for_writing(const HexMesh& mesh, const MeshWriteOptions& options);
 ExportSets build_export_sets(const HexMesh& mesh, const MeshWriteOptions& options);
 
-// Runs body(temp_path) for a temporary file next to `path`, then renames it over `path`.
-// Any exception (or a failed rename) removes the temporary; non-hf errors become IoError.
-void write_atomically(const std::string& path, const std::function<void(const std::string& temp_path)>& body);
-// The same for text formats: body writes into a stream; stream failures become IoError.
-void write_text_atomically(const std::string& path, const std::function<void(std::ostream& out)>& body);
+// Text formats write through write_stream_atomically(), Exodus through write_atomically()
+// (src/common/atomic_file.hpp).
 
 // Shortest round-trip decimal form, independent of the C locale.
 std::string format_double(double v);

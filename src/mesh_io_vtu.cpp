@@ -92,7 +92,7 @@ void write_vtu(const std::string& path, const HexMesh& mesh, const MeshWriteOpti
     arrays.push_back({"Cells", "types", "UInt8", 1, std::string(static_cast<std::size_t>(m), char(kVtkHexahedron))});
   }
 
-  write_text_atomically(path, [&](std::ostream& out) {
+  write_stream_atomically(path, [&](std::ostream& out) {
     out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\""
         << (host_little_endian() ? "LittleEndian" : "BigEndian") << "\" header_type=\"UInt64\">\n"
         << "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << m << "\">\n";

@@ -1,12 +1,11 @@
 #include "src/pipeline/report.hpp"
 
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <unistd.h>
 
+#include "src/common/atomic_file.hpp"
 #include "src/common/errors.hpp"
 
 namespace hf {
@@ -233,27 +232,6 @@ std::string pipeline_summary_table(const PipelineResult& r) {
   return s.str();
 }
 
-void write_text_file_atomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw IoError(path + ": cannot create the file (does the folder exist and is it writable?)");
-    out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw IoError(path + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError(path + ": cannot rename the temporary file into place: " + ec.message());
-  }
-}
+void write_text_file_atomic(const std::string& path, const std::string& text) { write_bytes_atomically(path, text); }
 
 }  // namespace hf

@@ -487,11 +487,11 @@ TEST(MeshIo, FailedWriteLeavesNothingBehind) {
   fs::create_directories(d / "target.inp" / "occupied");  // rename over a non-empty folder fails
   EXPECT_THROW(write_mesh((d / "target.inp").string(), m), IoError);
   spit(d / "keep.vtu", "old contents");
-  EXPECT_THROW(mesh_io_detail::write_text_atomically((d / "keep.vtu").string(),
-                                                     [](std::ostream& out) {
-                                                       out << "half";
-                                                       throw std::runtime_error("disk on fire");
-                                                     }),
+  EXPECT_THROW(write_stream_atomically((d / "keep.vtu").string(),
+                                       [](std::ostream& out) {
+                                         out << "half";
+                                         throw std::runtime_error("disk on fire");
+                                       }),
                IoError);
   EXPECT_EQ(slurp(d / "keep.vtu"), "old contents");
   std::set<std::string> left;
