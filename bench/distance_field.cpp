@@ -6,7 +6,13 @@
 //   ./build/bench/bench_distance_field --models [dir]   one row per third-party model (default
 //       HEXFORGE_SHARED_DIR/bench/models): feature counts, build time, and how often the SDF sign
 //       disagrees with the exact inside() farther than 2 voxels from the surface (expected: never).
+//   ./build/bench/bench_distance_field --rule [cells_along...]   the pipeline's voxel-size rule: for tori
+//       of 0.1M to 1M triangles and grids of 24 (the default) and 80 cells along the longest side, the
+//       features + make_surface_domain build at 4 and 2 voxels per cell with the pipeline's band
+//       ((band_cells + gap_cells) cells), each row in its own child process (its own peak RSS).
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <time.h>
 
@@ -26,6 +32,7 @@
 #include "geometry/shapes.hpp"
 #include "geometry/surface_domain.hpp"
 #include "geometry/surface_io.hpp"
+#include "src/pipeline/pipeline.hpp"
 
 namespace {
 
@@ -211,9 +218,61 @@ int sweep_models(const std::string& dir) {
   return 0;
 }
 
+// One row of --rule, in a forked child so that peak RSS is this row's alone.
+void rule_row(int major, int minor, int cells_along, double voxels_per_cell) {
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid != 0) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    return;
+  }
+  const hf::SurfaceMesh torus = hf::shapes::torus({0, 0, 0}, 30.0, 10.0, major, minor);
+  hf::PipelineOptions o;
+  o.grid.cells_along_longest = cells_along;
+  const double h = hf::resolve_cell_size(o.grid, bounding_box(torus));
+  const double rule_vpc = hf::distance_field_voxels_per_cell(o, torus.triangles.size());
+  const double base_cpu = cpu_seconds(), base_rss = peak_rss_mb();
+  auto t0 = Clock::now();
+  const hf::FeatureGraph g = hf::find_features(torus, {});
+  const double t_features = seconds_since(t0), c_features = cpu_seconds() - base_cpu;
+  t0 = Clock::now();
+  const hf::DomainOptions dopt{h / voxels_per_cell, (o.band_cells + o.grid.gap_cells) * h};
+  std::size_t voxels = 0;
+  {
+    hf::DistanceField f(torus, {dopt.voxel_size_world, dopt.band_width_world});
+    voxels = f.active_voxel_count();
+  }
+  const double t_sdf = seconds_since(t0), c_sdf = cpu_seconds() - base_cpu - c_features;
+  t0 = Clock::now();
+  auto dom = hf::make_surface_domain(torus, g, dopt);
+  const double t_domain = seconds_since(t0), c_domain = cpu_seconds() - base_cpu - c_features - c_sdf;
+  std::printf("%8zu %6d %7.3f %4g%s %9zu %7.2f/%-6.2f %7.2f/%-6.2f %7.2f/%-6.2f %7.0f %7.0f\n", torus.triangles.size(),
+              cells_along, h, voxels_per_cell, voxels_per_cell == rule_vpc ? "*" : " ", voxels, t_features, c_features,
+              t_sdf, c_sdf, t_domain, c_domain, base_rss, peak_rss_mb());
+  std::fflush(stdout);
+  _exit(0);
+}
+
+int rule_sweep(const std::vector<int>& cells_along) {
+  std::printf("tori R30 r10; band (band_cells + gap_cells) cells; * = the pipeline's choice; s = wall/cpu seconds\n");
+  std::printf("%8s %6s %7s %5s %9s %14s %14s %14s %7s %7s\n", "tris", "cells", "cell", "vpc", "voxels",
+              "features s", "SDF alone s", "domain s", "MB in", "MB peak");
+  for (const auto& [major, minor] : std::vector<std::pair<int, int>>{{250, 200}, {400, 250}, {500, 500}, {1000, 500}})
+    for (int c : cells_along)
+      for (double vpc : {4.0, 2.0}) rule_row(major, minor, c, vpc);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--rule") {
+    std::vector<int> cells;
+    for (int i = 2; i < argc; ++i) cells.push_back(std::atoi(argv[i]));
+    if (cells.empty()) cells = {24, 80};
+    return rule_sweep(cells);
+  }
   if (argc > 1 && std::string(argv[1]) == "--models")
     return sweep_models(argc > 2 ? argv[2] : std::string(HEXFORGE_SHARED_DIR) + "/bench/models");
   const int major = argc > 2 ? std::atoi(argv[1]) : 1000;

@@ -1,15 +1,20 @@
 // End-to-end sweep over the third-party models (HEXFORGE_SHARED_DIR/bench/models, or --models DIR):
 // every model runs load_domain_surface + run_pipeline with default options in its own forked child
-// under a wall-clock limit, and gives one table row: input, boundary description, primitive mesh (or
-// the topology error), paths, boundary element Types before and after enveloping, final quality,
-// constraint violation, Hausdorff distance, time. A timeout, a crash or any exception is a row too.
+// under a wall-clock limit, and gives one table row: input, boundary description, cell size, primitive
+// mesh (or the topology error and its suggested size), paths (found, failures, worst Hausdorff distance
+// to their curves in cells), boundary element Types before, after Step 1 and at the end of enveloping,
+// final quality, constraint violation, Hausdorff distance, time. A timeout, a crash or any exception is
+// a row too.
 //
 //   bench_models_sweep [--csv out.csv] [--time-limit 300] [--threads 1] [--cells-along N] [--models DIR]
-//                      [filter...]
+//                      [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]
 //
 // filter: substrings of file names; a model runs if it matches any (all run when none is given).
 // --threads: passed to PipelineOptions::threads (default 1: the bench machine is shared).
 // --cells-along: GridOptions::cells_along_longest (default: not set, the pipeline's default grid).
+// --envelope: EnvelopeOptions::scheme (none, mode1, double-mode2, double-nonisomorphic; default: the
+//   pipeline's). --skip-smoothing: stop after enveloping (quality columns then describe the enveloped
+//   mesh). --voxels-per-cell: PipelineOptions::voxels_per_cell (default: the pipeline's rule).
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -37,7 +42,9 @@ namespace fs = std::filesystem;
 // row keeps what was learned before a timeout or crash.
 const std::vector<std::pair<std::string, int>> kColumns = {
     {"model", 34},      {"tris", 7},       {"check", 5},      {"curves", 6},     {"junct", 5},
-    {"patches", 7},     {"prim_hexes", 10}, {"path_fail", 9},  {"types_prim", 22}, {"types_final", 22},
+    {"patches", 7},     {"cell", 9},       {"prim_hexes", 10}, {"paths", 7},     {"path_fail", 9},
+    {"hd_cells", 8},    {"hd_gt1", 6},     {"types_prim", 22}, {"types_step1", 22}, {"types_final", 22},
+    {"non_t0", 6},
     {"hexes", 7},       {"minSJ", 7},      {"meanSJ", 7},     {"inv_start", 9},  {"inverted", 8},   {"max_viol", 9},
     {"hausdorff", 9},   {"seconds", 8},    {"status", 0},
 };
@@ -72,15 +79,28 @@ void send(int fd, const std::string& key, const std::string& value) {
 }
 
 // The child: runs one model, reports fields on fd, exits 0 (a caught error is still exit 0).
-int run_model(const std::string& path, int threads, int cells_along, int fd) {
+// The sweep's settings, the same for every model.
+struct SweepSettings {
+  int threads = 1;
+  int cells_along = 0;          // 0: the pipeline's default grid
+  std::string envelope;         // empty: the pipeline's default scheme
+  bool skip_smoothing = false;
+  double voxels_per_cell = -1;  // < 0: the pipeline's default
+};
+
+int run_model(const std::string& path, const SweepSettings& settings, int fd) {
   using namespace hf;
   std::string stage = "load";
   try {
     PipelineOptions options;
-    options.threads = threads;
-    options.grid.cells_along_longest = cells_along;
+    options.threads = settings.threads;
+    options.grid.cells_along_longest = settings.cells_along;
+    if (!settings.envelope.empty()) options.envelope.scheme = parse_envelope_scheme(settings.envelope);
+    options.skip_smoothing = settings.skip_smoothing;
+    if (settings.voxels_per_cell >= 0) options.voxels_per_cell = settings.voxels_per_cell;
     SurfaceMesh surface = load_domain_surface(path, options.read);
     send(fd, "tris", std::to_string(surface.triangles.size()));
+    send(fd, "cell", fmt("%.4g", resolve_cell_size(options.grid, bounding_box(surface))));
 
     // Boundary description up front, so the row has it even if a later stage throws.
     stage = "check";
@@ -117,6 +137,20 @@ int run_model(const std::string& path, int threads, int cells_along, int fd) {
     };
     const PipelineResult r = run_pipeline(std::move(surface), options, progress);
     send(fd, "prim_hexes", std::to_string(r.primitive_report.cells_kept));
+    // A path's Hausdorff distance to its curve: the larger of the two one-sided distances, in cells.
+    int found = 0, above_one_cell = 0;
+    double worst_cells = 0.0;
+    const double h = r.path_report.cell_size_world;
+    for (const CurvePathReport& c : r.path_report.curves) {
+      if (c.node_count == 0) continue;
+      ++found;
+      const double d = std::max(c.hausdorff_path_to_curve_world, c.hausdorff_curve_to_path_world) / h;
+      worst_cells = std::max(worst_cells, d);
+      above_one_cell += d > 1.0;
+    }
+    send(fd, "paths", std::to_string(found) + "/" + std::to_string(r.path_report.curves.size()));
+    send(fd, "hd_cells", found ? fmt("%.3f", worst_cells) : std::string("-"));
+    send(fd, "hd_gt1", std::to_string(above_one_cell));
     send(fd, "path_fail", std::to_string(r.path_report.failures.size()));
     if (!r.path_report.failures.empty()) {
       std::map<std::string, int> kinds;
@@ -127,7 +161,9 @@ int run_model(const std::string& path, int threads, int cells_along, int fd) {
       send(fd, "path_first", r.path_report.failures.front().message);
     }
     send(fd, "types_prim", types_text(r.envelope_report.types_primitive));
+    send(fd, "types_step1", types_text(r.envelope_report.types_after_step1));
     send(fd, "types_final", types_text(r.envelope_report.types_final));
+    send(fd, "non_t0", std::to_string(r.envelope_report.non_type0_boundary_hexes.size()));
     send(fd, "hexes", std::to_string(r.mesh.hex_count()));
     send(fd, "minSJ", fmt("%.4f", r.quality.scaled_jacobian.min));
     send(fd, "meanSJ", fmt("%.4f", r.quality.scaled_jacobian.mean));
@@ -135,9 +171,11 @@ int run_model(const std::string& path, int threads, int cells_along, int fd) {
     send(fd, "inverted", std::to_string(r.quality.nonpositive_scaled_jacobian));
     send(fd, "max_viol", fmt("%.2e", r.smoothing_report.max_violation_relative));
     send(fd, "hausdorff", fmt("%.2e", r.fidelity.hausdorff_relative));
-    send(fd, "status", r.smoothing_report.converged ? "ok" : "ok (smoothing: " + r.smoothing_report.reason + ")");
+    if (settings.skip_smoothing) send(fd, "status", "ok (no smoothing)");
+    else send(fd, "status", r.smoothing_report.converged ? "ok" : "ok (smoothing: " + r.smoothing_report.reason + ")");
   } catch (const TopologyError& e) {
     send(fd, "prim_hexes", "topology");
+    send(fd, "suggest", e.hint());
     send(fd, "status", "TopologyError at " + stage + ": " + e.what());
   } catch (const InputError& e) {
     send(fd, "status", "InputError at " + stage + ": " + e.what());
@@ -159,7 +197,7 @@ struct Row {
   }
 };
 
-Row run_forked(const std::string& path, int threads, int cells_along, int time_limit_seconds) {
+Row run_forked(const std::string& path, const SweepSettings& settings, int time_limit_seconds) {
   Row row;
   int fds[2];
   if (pipe(fds) != 0) {
@@ -176,7 +214,7 @@ Row run_forked(const std::string& path, int threads, int cells_along, int time_l
   if (pid == 0) {
     close(fds[0]);
     if (time_limit_seconds > 0) alarm(static_cast<unsigned>(time_limit_seconds));  // default action: terminate
-    const int rc = run_model(path, threads, cells_along, fds[1]);
+    const int rc = run_model(path, settings, fds[1]);
     close(fds[1]);
     _exit(rc);
   }
@@ -229,7 +267,9 @@ bool is_model_file(const fs::path& p) {
 }
 
 int usage(const char* argv0) {
-  std::fprintf(stderr, "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--cells-along N] [--models DIR] [filter...]\n",
+  std::fprintf(stderr,
+               "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--cells-along N] [--models DIR]\n"
+               "          [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]\n",
                argv0);
   return 2;
 }
@@ -239,15 +279,19 @@ int usage(const char* argv0) {
 int main(int argc, char** argv) {
   std::string models_dir = std::string(HEXFORGE_SHARED_DIR) + "/bench/models";
   std::string csv_path;
-  int time_limit = 300, threads = 1, cells_along = 0;
+  int time_limit = 300;
+  SweepSettings settings;
   std::vector<std::string> filters;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
     if (a == "--csv" && has_value) csv_path = argv[++i];
     else if (a == "--time-limit" && has_value) time_limit = std::atoi(argv[++i]);
-    else if (a == "--threads" && has_value) threads = std::atoi(argv[++i]);
-    else if (a == "--cells-along" && has_value) cells_along = std::atoi(argv[++i]);
+    else if (a == "--threads" && has_value) settings.threads = std::atoi(argv[++i]);
+    else if (a == "--cells-along" && has_value) settings.cells_along = std::atoi(argv[++i]);
+    else if (a == "--envelope" && has_value) settings.envelope = argv[++i];
+    else if (a == "--skip-smoothing") settings.skip_smoothing = true;
+    else if (a == "--voxels-per-cell" && has_value) settings.voxels_per_cell = std::atof(argv[++i]);
     else if (a == "--models" && has_value) models_dir = argv[++i];
     else if (a == "-h" || a == "--help" || a.rfind("--", 0) == 0) return usage(argv[0]);
     else filters.push_back(a);
@@ -271,9 +315,22 @@ int main(int argc, char** argv) {
     models.push_back(entry.path());
   }
   std::sort(models.begin(), models.end());
-  std::printf("# %zu model(s) from %s, time limit %d s each, %d thread(s), grid %s; types = type0/type1/type2/type3\n",
-              models.size(), models_dir.c_str(), time_limit, threads,
-              cells_along > 0 ? (std::to_string(cells_along) + " cells along the longest side").c_str() : "default");
+  if (!settings.envelope.empty()) {
+    try {
+      hf::parse_envelope_scheme(settings.envelope);
+    } catch (const hf::OptionError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return 2;
+    }
+  }
+  const std::string grid_text =
+      settings.cells_along > 0 ? std::to_string(settings.cells_along) + " cells along the longest side" : "default";
+  std::printf("# %zu model(s) from %s, time limit %d s each, %d thread(s), grid %s, envelope %s%s, voxels per cell %s;"
+              " types = type0/type1/type2/type3, hd_cells = max path Hausdorff / cell\n",
+              models.size(), models_dir.c_str(), time_limit, settings.threads, grid_text.c_str(),
+              settings.envelope.empty() ? "default" : settings.envelope.c_str(),
+              settings.skip_smoothing ? ", no smoothing" : "",
+              settings.voxels_per_cell >= 0 ? fmt("%g", settings.voxels_per_cell).c_str() : "default");
 
   std::FILE* csv = nullptr;
   if (!csv_path.empty()) {
@@ -283,7 +340,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     for (size_t c = 0; c < kColumns.size(); ++c) std::fprintf(csv, "%s%s", c ? "," : "", kColumns[c].first.c_str());
-    std::fprintf(csv, ",stage,stage_seconds,path_kinds,path_first\n");
+    std::fprintf(csv, ",stage,stage_seconds,path_kinds,path_first,suggest\n");
     std::fflush(csv);
   }
   for (const auto& [name, width] : kColumns) std::printf("%-*s ", width, name.c_str());
@@ -292,7 +349,7 @@ int main(int argc, char** argv) {
 
   int ok = 0;
   for (const fs::path& m : models) {
-    Row row = run_forked(m.string(), threads, cells_along, time_limit);
+    Row row = run_forked(m.string(), settings, time_limit);
     row.field["model"] = m.filename().string();
     if (row.get("status").rfind("ok", 0) == 0) ++ok;
     for (const auto& [name, width] : kColumns) {
@@ -304,7 +361,7 @@ int main(int argc, char** argv) {
     if (csv) {
       for (size_t c = 0; c < kColumns.size(); ++c)
         std::fprintf(csv, "%s%s", c ? "," : "", csv_quote(row.get(kColumns[c].first)).c_str());
-      for (const char* key : {"stage", "stage_seconds", "path_kinds", "path_first"})
+      for (const char* key : {"stage", "stage_seconds", "path_kinds", "path_first", "suggest"})
         std::fprintf(csv, ",%s", csv_quote(row.get(key)).c_str());
       std::fprintf(csv, "\n");
       std::fflush(csv);

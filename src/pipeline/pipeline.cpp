@@ -70,9 +70,18 @@ PipelineOptions resolve_options(PipelineOptions o) {
   o.grid.thread_count = threads;
   validate(o.smoothing);
   validate(o.envelope);
-  if (!(o.voxels_per_cell >= 1.0)) throw OptionError("voxels-per-cell", "must be at least 1");
+  if (!(o.voxels_per_cell == 0.0 || o.voxels_per_cell >= 1.0))
+    throw OptionError("voxels-per-cell", "must be 0 (automatic) or at least 1");
   if (!(o.band_cells >= 1.0)) throw OptionError("band-cells", "must be at least 1");
   return o;
+}
+
+double distance_field_voxels_per_cell(const PipelineOptions& options, std::size_t triangle_count) {
+  if (options.voxels_per_cell > 0.0) return options.voxels_per_cell;
+  // The field's build cost grows with triangles times voxels; above this size halving the voxels
+  // per cell brings a 1M-triangle build within the stage's budget.
+  constexpr std::size_t kFineFieldMaxTriangles = 200000;
+  return triangle_count <= kFineFieldMaxTriangles ? 4.0 : 2.0;
 }
 
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {
@@ -95,7 +104,7 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   const double h = resolve_cell_size(o.grid, bounds);
   report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
   DomainOptions domain_options;
-  domain_options.voxel_size_world = h / o.voxels_per_cell;
+  domain_options.voxel_size_world = h / distance_field_voxels_per_cell(o, surface.triangles.size());
   domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * h;
   const std::unique_ptr<Domain> domain = make_surface_domain(surface, r.features, domain_options);
   clock.lap("distance field");

@@ -2,6 +2,7 @@
 // The method end to end, in the paper's order: boundary description, primitive mesh,
 // characteristic nodes, double enveloping, mesh smoothing; then quality and fidelity.
 // Plain options in, a result with every stage's report out. Nothing here prints or exits.
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,8 +47,9 @@ struct PipelineOptions {
   SmoothingOverrides smoothing_overrides;    // applied on top of the preset
   SmoothingOptions smoothing;                // derived by resolve_options(): preset + overrides
   int threads = 0;                           // 0: all hardware threads
-  // Distance-field resolution, tied to the cell size: voxel = cell / voxels_per_cell.
-  double voxels_per_cell = 4.0;
+  // Distance-field resolution, tied to the cell size: voxel = cell / voxels_per_cell; 0 = automatic
+  // (see distance_field_voxels_per_cell), otherwise at least 1.
+  double voxels_per_cell = 0.0;
   // Narrow band half-width in cells: must cover the gap plus both envelope layers.
   double band_cells = 4.0;
   // Skip smoothing (debugging the earlier stages): the mesh keeps its starting geometry.
@@ -83,6 +85,13 @@ SurfaceMesh load_domain_surface(const std::string& path, const ReadOptions& opti
 // Runs every stage on a surface. Throws InputError/TopologyError on bad input, OptionError on bad
 // options; an expected shortfall (smoothing not converged) is in the reports.
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& options, const ProgressFn& progress = {});
+
+// Voxels per cell edge of the distance field for a surface of `triangle_count` triangles:
+// options.voxels_per_cell when set (> 0); automatic (0): 4 up to 200,000 triangles, 2 above. The
+// field's build time grows with triangles times band voxels (19 s CPU at 4 on 1M triangles, see
+// bench/results/models.md); the primitive mesh is classified exactly either way, a coarser field only
+// sends more cells to the exact test.
+double distance_field_voxels_per_cell(const PipelineOptions& options, std::size_t triangle_count);
 
 // Applies the smoothing preset, then validates every option (OptionError names the first bad one).
 PipelineOptions resolve_options(PipelineOptions options);
