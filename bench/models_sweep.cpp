@@ -2,7 +2,8 @@
 // every model runs load_domain_surface + run_pipeline with default options in its own forked child
 // under a wall-clock limit, and gives one table row: input, boundary description, cell size, primitive
 // mesh (or the topology error and its suggested size), paths (found, failures, worst Hausdorff distance
-// to their curves in cells), boundary element Types before, after Step 1 and at the end of enveloping,
+// to their curves in cells, and how many exceed one cell: on the primitive mesh, hd_cells, and on the
+// returned mesh, hd_final), boundary element Types before, after Step 1 and at the end of enveloping,
 // final quality, constraint violation, Hausdorff distance, time. A timeout, a crash or any exception is
 // a row too.
 //
@@ -43,7 +44,7 @@ namespace fs = std::filesystem;
 const std::vector<std::pair<std::string, int>> kColumns = {
     {"model", 34},      {"tris", 7},       {"check", 5},      {"curves", 6},     {"junct", 5},
     {"patches", 7},     {"cell", 9},       {"prim_hexes", 10}, {"paths", 7},     {"path_fail", 9},
-    {"hd_cells", 8},    {"hd_gt1", 6},     {"types_prim", 22}, {"types_step1", 22}, {"types_final", 22},
+    {"hd_cells", 8},    {"hd_gt1", 6},     {"hd_final", 8},   {"hdf_gt1", 7},     {"types_prim", 22}, {"types_step1", 22}, {"types_final", 22},
     {"non_t0", 6},
     {"hexes", 7},       {"minSJ", 7},      {"meanSJ", 7},     {"inv_start", 9},  {"inverted", 8},   {"max_viol", 9},
     {"hausdorff", 9},   {"seconds", 8},    {"status", 0},
@@ -151,6 +152,17 @@ int run_model(const std::string& path, const SweepSettings& settings, int fd) {
     send(fd, "paths", std::to_string(found) + "/" + std::to_string(r.path_report.curves.size()));
     send(fd, "hd_cells", found ? fmt("%.3f", worst_cells) : std::string("-"));
     send(fd, "hd_gt1", std::to_string(above_one_cell));
+    // The same on the returned mesh's edge chains (outer nodes after enveloping, smoothed or not).
+    int final_found = 0, final_above = 0;
+    double final_worst = 0.0;
+    for (const CurveFidelity& c : r.fidelity.curves) {
+      if (!c.has_path) continue;
+      ++final_found;
+      final_worst = std::max(final_worst, c.max_distance / h);
+      final_above += c.max_distance > h;
+    }
+    send(fd, "hd_final", final_found ? fmt("%.3f", final_worst) : std::string("-"));
+    send(fd, "hdf_gt1", std::to_string(final_above));
     send(fd, "path_fail", std::to_string(r.path_report.failures.size()));
     if (!r.path_report.failures.empty()) {
       std::map<std::string, int> kinds;
