@@ -231,7 +231,7 @@ void rule_row(int major, int minor, int cells_along, double voxels_per_cell) {
   hf::PipelineOptions o;
   o.grid.cells_along_longest = cells_along;
   const double h = hf::resolve_cell_size(o.grid, bounding_box(torus));
-  const double rule_vpc = hf::distance_field_voxels_per_cell(o, torus.triangles.size());
+  const double rule_vpc = hf::distance_field_voxels_per_cell(o, torus, h);
   const double base_cpu = cpu_seconds(), base_rss = peak_rss_mb();
   auto t0 = Clock::now();
   const hf::FeatureGraph g = hf::find_features(torus, {});

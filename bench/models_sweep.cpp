@@ -8,11 +8,12 @@
 // a row too.
 //
 //   bench_models_sweep [--csv out.csv] [--time-limit 300] [--threads 1] [--cells-along N] [--models DIR]
-//                      [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]
+//                      [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]
 //
 // filter: substrings of file names; a model runs if it matches any (all run when none is given).
 // --threads: passed to PipelineOptions::threads (default 1: the bench machine is shared).
 // --cells-along: GridOptions::cells_along_longest (default: not set, the pipeline's default grid).
+// --cell-size: GridOptions::cell_size_world (wins over --cells-along; e.g. a TopologyError's suggestion).
 // --envelope: EnvelopeOptions::scheme (none, mode1, double-mode2, double-nonisomorphic; default: the
 //   pipeline's). --skip-smoothing: stop after enveloping (quality columns then describe the enveloped
 //   mesh). --voxels-per-cell: PipelineOptions::voxels_per_cell (default: the pipeline's rule).
@@ -84,6 +85,7 @@ void send(int fd, const std::string& key, const std::string& value) {
 struct SweepSettings {
   int threads = 1;
   int cells_along = 0;          // 0: the pipeline's default grid
+  double cell_size_world = 0;   // > 0: GridOptions::cell_size_world (wins over cells_along)
   std::string envelope;         // empty: the pipeline's default scheme
   bool skip_smoothing = false;
   double voxels_per_cell = -1;  // < 0: the pipeline's default
@@ -96,6 +98,7 @@ int run_model(const std::string& path, const SweepSettings& settings, int fd) {
     PipelineOptions options;
     options.threads = settings.threads;
     options.grid.cells_along_longest = settings.cells_along;
+    options.grid.cell_size_world = settings.cell_size_world;
     if (!settings.envelope.empty()) options.envelope.scheme = parse_envelope_scheme(settings.envelope);
     options.skip_smoothing = settings.skip_smoothing;
     if (settings.voxels_per_cell >= 0) options.voxels_per_cell = settings.voxels_per_cell;
@@ -281,7 +284,7 @@ bool is_model_file(const fs::path& p) {
 int usage(const char* argv0) {
   std::fprintf(stderr,
                "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--cells-along N] [--models DIR]\n"
-               "          [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]\n",
+               "          [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]\n",
                argv0);
   return 2;
 }
@@ -301,6 +304,7 @@ int main(int argc, char** argv) {
     else if (a == "--time-limit" && has_value) time_limit = std::atoi(argv[++i]);
     else if (a == "--threads" && has_value) settings.threads = std::atoi(argv[++i]);
     else if (a == "--cells-along" && has_value) settings.cells_along = std::atoi(argv[++i]);
+    else if (a == "--cell-size" && has_value) settings.cell_size_world = std::atof(argv[++i]);
     else if (a == "--envelope" && has_value) settings.envelope = argv[++i];
     else if (a == "--skip-smoothing") settings.skip_smoothing = true;
     else if (a == "--voxels-per-cell" && has_value) settings.voxels_per_cell = std::atof(argv[++i]);
@@ -336,7 +340,9 @@ int main(int argc, char** argv) {
     }
   }
   const std::string grid_text =
-      settings.cells_along > 0 ? std::to_string(settings.cells_along) + " cells along the longest side" : "default";
+      settings.cell_size_world > 0 ? "cell " + fmt("%g", settings.cell_size_world)
+      : settings.cells_along > 0   ? std::to_string(settings.cells_along) + " cells along the longest side"
+                                   : "default";
   std::printf("# %zu model(s) from %s, time limit %d s each, %d thread(s), grid %s, envelope %s%s, voxels per cell %s;"
               " types = type0/type1/type2/type3, hd_cells = max path Hausdorff / cell\n",
               models.size(), models_dir.c_str(), time_limit, settings.threads, grid_text.c_str(),

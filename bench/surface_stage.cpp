@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
 
   // As run_pipeline sets up the domain.
   const double h = hf::resolve_cell_size(options.grid, bounding_box(s));
-  const double vpc = hf::distance_field_voxels_per_cell(options, s.triangles.size());
+  const double vpc = hf::distance_field_voxels_per_cell(options, s, h);
   const hf::DomainOptions dopt{h / vpc, (options.band_cells + options.grid.gap_cells) * h};
   t0 = Clock::now();
   c0 = cpu_seconds();

@@ -106,7 +106,7 @@ std::vector<OptionSpec> make_specs() {
   add("threads", "N", "worker threads (0 = all cores)", [](PipelineOptions& o, const std::string& s) {
     o.threads = static_cast<int>(parse_integer_option("threads", s, 0, 1024));
   });
-  add("voxels-per-cell", "N", "distance-field voxels per grid cell edge (default: 4, or 2 above 200,000 triangles)",
+  add("voxels-per-cell", "N", "distance-field voxels per grid cell edge (default: 4, or 2 above 200,000 triangles or 4M voxels)",
       [](PipelineOptions& o, const std::string& s) {
         o.voxels_per_cell = parse_number_option("voxels-per-cell", s, 1.0, 32.0);
       });

@@ -76,12 +76,24 @@ PipelineOptions resolve_options(PipelineOptions o) {
   return o;
 }
 
-double distance_field_voxels_per_cell(const PipelineOptions& options, std::size_t triangle_count) {
+double distance_field_voxels_per_cell(const PipelineOptions& options, const SurfaceMesh& surface,
+                                      double cell_size_world) {
   if (options.voxels_per_cell > 0.0) return options.voxels_per_cell;
-  // The field's build cost grows with triangles times voxels; above this size halving the voxels
-  // per cell brings a 1M-triangle build within the stage's budget.
+  // The field's build time grows with both triangles and active voxels (about 1.5 us per voxel,
+  // 2.5 us per triangle on the bench machine): past either limit, half the voxels per cell edge.
   constexpr std::size_t kFineFieldMaxTriangles = 200000;
-  return triangle_count <= kFineFieldMaxTriangles ? 4.0 : 2.0;
+  constexpr double kFineFieldMaxVoxels = 4e6;
+  constexpr double kFine = 4.0, kCoarse = 2.0;
+  if (surface.triangles.size() > kFineFieldMaxTriangles) return kCoarse;
+  double area = 0.0;
+  for (const Triangle& t : surface.triangles) {
+    const Vec3& a = surface.vertices[t[0]];
+    area += 0.5 * (surface.vertices[t[1]] - a).cross(surface.vertices[t[2]] - a).norm();
+  }
+  const double voxel = cell_size_world / kFine;
+  const double band_voxels = (options.band_cells + options.grid.gap_cells) * cell_size_world / voxel;
+  const double estimated_voxels = 2.0 * (band_voxels + 2.0) * area / (voxel * voxel);
+  return estimated_voxels > kFineFieldMaxVoxels ? kCoarse : kFine;
 }
 
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {
@@ -104,7 +116,7 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   const double h = resolve_cell_size(o.grid, bounds);
   report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
   DomainOptions domain_options;
-  domain_options.voxel_size_world = h / distance_field_voxels_per_cell(o, surface.triangles.size());
+  domain_options.voxel_size_world = h / distance_field_voxels_per_cell(o, surface, h);
   domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * h;
   const std::unique_ptr<Domain> domain = make_surface_domain(surface, r.features, domain_options);
   clock.lap("distance field");

@@ -86,12 +86,15 @@ SurfaceMesh load_domain_surface(const std::string& path, const ReadOptions& opti
 // options; an expected shortfall (smoothing not converged) is in the reports.
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& options, const ProgressFn& progress = {});
 
-// Voxels per cell edge of the distance field for a surface of `triangle_count` triangles:
-// options.voxels_per_cell when set (> 0); automatic (0): 4 up to 200,000 triangles, 2 above. The
-// field's build time grows with triangles times band voxels (19 s CPU at 4 on 1M triangles, see
-// bench/results/models.md); the primitive mesh is classified exactly either way, a coarser field only
-// sends more cells to the exact test.
-double distance_field_voxels_per_cell(const PipelineOptions& options, std::size_t triangle_count);
+// Voxels per cell edge of the distance field for `surface` meshed at `cell_size_world`:
+// options.voxels_per_cell when set (> 0). Automatic (0): 4, unless the surface has more than
+// 200,000 triangles or the field at 4 would hold more than 4 million active voxels (estimated as
+// 2 (band / voxel + 2) area / voxel^2, the narrow band on both sides of the surface); then 2. The
+// build time grows with triangles and voxels (bench/results/models.md). The cell classification is
+// exact at any voxel size; the manifold repair reads depths from the field, so its choices (rarely
+// the primitive mesh) can differ between the two.
+double distance_field_voxels_per_cell(const PipelineOptions& options, const SurfaceMesh& surface,
+                                      double cell_size_world);
 
 // Applies the smoothing preset, then validates every option (OptionError names the first bad one).
 PipelineOptions resolve_options(PipelineOptions options);

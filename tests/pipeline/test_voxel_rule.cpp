@@ -1,6 +1,7 @@
 // The distance field's automatic resolution (PipelineOptions::voxels_per_cell = 0): 4 voxels per
-// cell up to 200,000 triangles, 2 above; an explicit value always wins. And the reason the coarse
-// field is allowed on big inputs: the primitive mesh does not depend on the voxel size.
+// cell unless the surface has more than 200,000 triangles or the field at 4 would hold more than
+// 4 million active voxels (estimated from the surface area), then 2; an explicit value always wins.
+// And what the coarse field may change: nothing in the primitive mesh of simple shapes.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,23 +17,49 @@
 namespace hf {
 namespace {
 
+// n copies of one small right triangle (legs 1e-3): a triangle count with a negligible area.
+SurfaceMesh many_small_triangles(int n) {
+  SurfaceMesh s;
+  s.vertices = {Vec3(0, 0, 0), Vec3(1e-3, 0, 0), Vec3(0, 1e-3, 0)};
+  s.triangles.assign(static_cast<size_t>(n), Triangle{0, 1, 2});
+  return s;
+}
+
 TEST(VoxelRule, AutomaticByTriangleCount) {
   const PipelineOptions o;
   EXPECT_EQ(o.voxels_per_cell, 0.0);  // the default is the automatic rule
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 0), 4.0);
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 12), 4.0);
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 200000), 4.0);
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 200001), 2.0);
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 1000000), 2.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, many_small_triangles(12), 1.0), 4.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, many_small_triangles(200000), 1.0), 4.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, many_small_triangles(200001), 1.0), 2.0);
+}
+
+TEST(VoxelRule, AutomaticByEstimatedVoxels) {
+  // Unit cube, area 6; default band 4 + gap 0.5 cells = 18 voxels at 4 per cell, 20 with the two
+  // the field adds: 2 * 20 * 6 * (4 / h)^2 voxels = 3,932,160 at h = 1/32 and 4,181,760 at h = 1/33.
+  const SurfaceMesh cube = shapes::box({0, 0, 0}, {1, 1, 1});
+  PipelineOptions o;
+  EXPECT_EQ(distance_field_voxels_per_cell(o, cube, 1.0 / 24), 4.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, cube, 1.0 / 32), 4.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, cube, 1.0 / 33), 2.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, cube, 1.0 / 80), 2.0);
+  // A narrower band (2 + 0.5 cells: 12 voxels a side) keeps 4 at 1/33: 2,613,600 voxels.
+  o.band_cells = 2.0;
+  EXPECT_EQ(distance_field_voxels_per_cell(o, cube, 1.0 / 33), 4.0);
+  // Scaling the cube and the cell together changes nothing.
+  o.band_cells = 4.0;
+  const SurfaceMesh big = shapes::box({0, 0, 0}, {100, 100, 100});
+  EXPECT_EQ(distance_field_voxels_per_cell(o, big, 100.0 / 32), 4.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, big, 100.0 / 33), 2.0);
 }
 
 TEST(VoxelRule, ExplicitValueWins) {
   PipelineOptions o;
   set_pipeline_option(o, "voxels-per-cell", "8");
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 12), 8.0);
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 1000000), 8.0);
+  const SurfaceMesh cube = shapes::box({0, 0, 0}, {1, 1, 1});
+  EXPECT_EQ(distance_field_voxels_per_cell(o, cube, 1.0 / 80), 8.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, many_small_triangles(200001), 1.0), 8.0);
   o.voxels_per_cell = 1.0;
-  EXPECT_EQ(distance_field_voxels_per_cell(o, 1000000), 1.0);
+  EXPECT_EQ(distance_field_voxels_per_cell(o, cube, 1.0 / 24), 1.0);
 }
 
 TEST(VoxelRule, ResolveOptionsAcceptsAutomaticRejectsBelowOne) {
@@ -76,7 +103,7 @@ void expect_same_primitive(const SurfaceMesh& s, const ExpectedTopology& expecte
   EXPECT_GE(coarse.report.cells_tested_exactly, fine.report.cells_tested_exactly);
 }
 
-TEST(VoxelRule, PrimitiveMeshDoesNotDependOnVoxelSize) {
+TEST(VoxelRule, PrimitiveMeshOfSimpleShapesIsTheSameAtTwoAndFourVoxelsPerCell) {
   {
     SCOPED_TRACE("torus");
     ExpectedTopology genus1;
