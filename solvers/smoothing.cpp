@@ -123,9 +123,12 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
       for (; r.untangle_rounds < options.untangle_max_rounds; ++r.untangle_rounds, ++untangle_round) {
         const double smallest = min_corner_det_relative(mesh, setup);
         if (smallest > 0.0) break;
-        // Escobar's delta with a shrinking eps: a large one gets most of a tangle out fast, and a
-        // small one makes the regularised optimum itself untangled (h(det) ~ det for det >> delta).
-        const double e = std::max(eps * std::pow(0.1, untangle_round), kMinUntangleEpsilon);
+        // Escobar's delta: a small eps first (the regularised optimum itself is untangled, h(det) ~
+        // det for det >> delta); if that round fails, a large eps (gets most of a tangle out
+        // fast), shrinking tenfold per further round.
+        const double e = untangle_round == 0 ? eps
+                                             : std::max(options.untangle_epsilon_retry_relative * std::pow(0.1, untangle_round - 1),
+                                                        kMinUntangleEpsilon);
         add(solver->solve(r.xi, l3 * std::sqrt(e * (e - smallest))));
         if (min_corner_det_relative(mesh, setup) > 0.0) continue;
         if (++failed_in_a_row >= 2 && grow_budget > 0 && free_around_inverted(mesh, setup) > 0) {

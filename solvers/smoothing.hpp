@@ -83,11 +83,13 @@ struct SmoothingOptions {
   int max_linear_iterations = 500;    // CGNR: conjugate-gradient iterations per trust-region step
   double max_seconds_per_step = 600.0;  // Ceres wall-time limit of one minimisation
   // Untangling: delta = L^3 sqrt(eps (eps - s)), s the smallest corner determinant (in L^3), as in
-  // Escobar's rule; eps = untangle_epsilon_relative in the first regularised minimisation and ten
-  // times smaller in each further one (a small eps lets the regularised optimum itself be
-  // untangled). Measured on the crank-shaft envelope at 24/32/40 cells: 0.01 untangles in one or
-  // two rounds, 0.3 needed four full rounds (3x the iterations).
+  // Escobar's rule. eps = untangle_epsilon_relative in the first regularised minimisation, then
+  // untangle_epsilon_retry_relative, then ten times smaller in each further one. Measured: the
+  // crank-shaft envelope (24-40 cells) untangles in one round at 0.01 but needs four at 0.3; a flat
+  // jittered pillow (bench_smoothing) keeps one hex inverted for 16 rounds from 0.01 or 0.03 and
+  // untangles in one round from 0.3. Small first, large on failure serves both.
   double untangle_epsilon_relative = 0.01;
+  double untangle_epsilon_retry_relative = 0.3;
   int untangle_max_rounds = 4;  // regularised minimisations per penalty step before giving up
   int untangle_iterations_per_round = 50;  // Ceres iterations of one regularised minimisation; >= 1
   // When two regularised minimisations in a row leave hexes inverted, free one more layer of hexes

@@ -333,6 +333,8 @@ TEST(SmoothingOptions, InvalidValuesAreRejected) {
   bad([](SmoothingOptions& o) { o.penalty_steps = 0; });
   bad([](SmoothingOptions& o) { o.tolerance_relative = -1.0; });
   bad([](SmoothingOptions& o) { o.laplacian_relaxation = 1.5; });
+  bad([](SmoothingOptions& o) { o.untangle_epsilon_retry_relative = 0.0; });
+  bad([](SmoothingOptions& o) { o.untangle_iterations_per_round = 0; });
   bad([](SmoothingOptions& o) {
     o.minimizer = SmoothingMinimizer::Dogleg;
     o.linear_solver = SmoothingLinearSolver::Cgnr;
