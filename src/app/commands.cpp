@@ -48,6 +48,8 @@ void warn_about_feature_capture(const PipelineResult& r) {
     std::fprintf(stderr, "  - %s\n", failures[i].message.c_str());
 }
 
+constexpr int kDefaultCaseCells = 32;  // grid cells along the crank shaft's longest side
+
 // Valid but nearly flat hexes: most solvers reject or lock them, so a passing mesh still says so.
 constexpr double kNearlyFlatScaledJacobian = 0.05;
 
@@ -68,7 +70,7 @@ void Commands::add_to(CLI::App& app) {
   // --- mesh ---------------------------------------------------------------------------------
   mesh_ = app.add_subcommand("mesh", "Mesh a closed surface (.stl .obj .off .ply) or remesh a hex mesh (.vtu .inp)");
   mesh_->add_option("input", input_, "Input surface or hex mesh");
-  mesh_->add_flag("--default-case", default_case_, "Mesh the built-in crank-shaft quarter instead of an input file");
+  mesh_->add_flag("--default-case", default_case_, "Mesh the built-in crank-shaft quarter instead of an input file (32 cells along it unless --cells, --cell-size or --target-hexes)");
   mesh_->add_option("-o,--output", output_, "Output mesh (.vtu .msh .inp .k .exo)")->required();
   mesh_->add_option("--format", format_, "Output format, overriding the extension: vtu, msh, inp, k, exo");
   mesh_->add_option("--report", report_path_, "Write every stage's report, times, quality and fidelity as JSON");
@@ -132,6 +134,11 @@ int Commands::run_mesh() {
   if (default_case_ == !input_.empty())
     throw OptionError("input", "give exactly one of an input file or --default-case");
   PipelineOptions options;
+  // The crank shaft's narrowest features (the 2-wide web strip beside the collar, the 6-long collar)
+  // need cells of about 3.5 or less: at the general default (24 cells, 3.75) some curves get no path.
+  if (default_case_ && !option_values_.count("cells") && !option_values_.count("cell-size") &&
+      !option_values_.count("target-hexes"))
+    options.grid.cells_along_longest = kDefaultCaseCells;
   for (const auto& [name, value] : option_values_) set_pipeline_option(options, name, value);
   std::optional<MeshFormat> format;
   if (!format_.empty()) format = parse_mesh_format(format_);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -105,7 +106,7 @@ Scenario load_scenario(const std::string& folder) {
   if (j.contains("expect")) {
     const json& e = j["expect"];
     require_known_keys(e, {"min_scaled_jacobian", "mean_scaled_jacobian", "hausdorff_relative",
-                           "curve_deviation_relative", "hex_count", "error"},
+                           "curve_deviation_relative", "hex_count", "planes", "error"},
                        file, "expect");
     auto num = [&](const char* k) -> std::optional<double> {
       if (!e.contains(k)) return std::nullopt;
@@ -121,6 +122,20 @@ Scenario load_scenario(const std::string& folder) {
         throw InputError(file, "\"hex_count\" must be [min, max]", "expect.hex_count");
       s.expect.hex_count_min = hc[0].get<long>();
       s.expect.hex_count_max = hc[1].get<long>();
+    }
+    if (e.contains("planes")) {
+      const json& ps = e["planes"];
+      if (!ps.is_array()) throw InputError(file, "\"planes\" must be a list of [nx, ny, nz, d]", "expect.planes");
+      for (size_t i = 0; i < ps.size(); ++i) {
+        const std::string where = "expect.planes[" + std::to_string(i) + "]";
+        if (!ps[i].is_array() || ps[i].size() != 4) throw InputError(file, "a plane must be [nx, ny, nz, d]", where);
+        std::array<double, 4> q{};
+        for (int k = 0; k < 4; ++k) q[k] = number_at(ps[i][k], "plane", file, where);
+        const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+        if (!(n > 0.0)) throw InputError(file, "a plane's normal must not be zero", where);
+        for (double& v : q) v /= n;
+        s.expect.planes.push_back(q);
+      }
     }
     if (e.contains("error")) s.expect.error = e["error"].get<std::string>();
   }
@@ -146,6 +161,46 @@ SurfaceMesh scenario_surface(const Scenario& scenario, const ReadOptions& read) 
   }
   return load_domain_surface(scenario.surface_file, read);
 }
+
+namespace {
+
+// The largest distance from its plane of a mesh node constrained to a patch, curve or junction lying
+// in the plane, relative to the diagonal; "" or why the plane cannot be checked.
+std::string plane_deviation(const PipelineResult& r, const std::array<double, 4>& q, double* deviation) {
+  const Box3 b = bounding_box(r.surface);
+  const double diagonal = (b.hi - b.lo).norm();
+  const double tol = 1e-9 * diagonal;
+  auto off = [&](const Vec3& x) { return std::abs(q[0] * x.x() + q[1] * x.y() + q[2] * x.z() - q[3]); };
+  auto vertex_on = [&](int v) { return off(r.surface.vertices[v]) <= tol; };
+  const int np = r.features.patch_count;
+  std::vector<char> patch_on(np, 1), patch_seen(np, 0);
+  for (size_t t = 0; t < r.surface.triangles.size(); ++t) {
+    const int p = r.features.patch_of_triangle[t];
+    patch_seen[p] = 1;
+    for (int v : r.surface.triangles[t]) patch_on[p] = patch_on[p] && vertex_on(v);
+  }
+  std::vector<char> curve_on(r.features.curves.size(), 1);
+  for (size_t c = 0; c < r.features.curves.size(); ++c)
+    for (int v : r.features.curves[c].vertices) curve_on[c] = curve_on[c] && vertex_on(v);
+  int patches = 0;
+  for (int p = 0; p < np; ++p) patches += patch_seen[p] && patch_on[p];
+  if (patches == 0) return "no surface patch lies in the plane";
+  double worst = 0.0;
+  for (int v = 0; v < r.mesh.node_count(); ++v) {
+    const NodeConstraint& c = r.mesh.constraints[v];
+    bool on = false;
+    if (c.role == NodeRole::Surface) on = c.id >= 0 && c.id < np && patch_on[c.id];
+    if (c.role == NodeRole::Curve) on = c.id >= 0 && c.id < static_cast<int>(curve_on.size()) && curve_on[c.id];
+    if (c.role == NodeRole::Junction)
+      on = c.id >= 0 && c.id < static_cast<int>(r.features.junctions.size()) &&
+           vertex_on(r.features.junctions[c.id].vertex);
+    if (on) worst = std::max(worst, off(r.mesh.positions[v]));
+  }
+  *deviation = diagonal > 0.0 ? worst / diagonal : 0.0;
+  return {};
+}
+
+}  // namespace
 
 ScenarioOutcome run_scenario(const Scenario& scenario, const std::vector<std::pair<std::string, std::string>>& extra,
                              const ProgressFn& progress) {
@@ -207,6 +262,14 @@ ScenarioOutcome run_scenario(const Scenario& scenario, const std::vector<std::pa
     out.failures.push_back("hex count " + std::to_string(out.hexes) + " < " + std::to_string(*x.hex_count_min));
   if (x.hex_count_max && out.hexes > *x.hex_count_max)
     out.failures.push_back("hex count " + std::to_string(out.hexes) + " > " + std::to_string(*x.hex_count_max));
+  for (const auto& q : x.planes) {
+    const std::string plane = "plane " + fmt(q[0]) + " x + " + fmt(q[1]) + " y + " + fmt(q[2]) + " z = " + fmt(q[3]);
+    double d = 0.0;
+    const std::string why = plane_deviation(r, q, &d);
+    out.plane_deviation_relative = std::max(out.plane_deviation_relative, d);
+    if (!why.empty()) out.failures.push_back(plane + ": " + why);
+    else if (d > 1e-9) out.failures.push_back(plane + ": mesh nodes up to " + fmt(d) + " of the diagonal off it");
+  }
   out.passed = out.failures.empty();
   return out;
 }

@@ -16,9 +16,13 @@
 //     "hausdorff_relative": 0.02,        // two-sided, relative to the bounding-box diagonal
 //     "curve_deviation_relative": 0.03,  // largest curve-to-mesh-edge distance / diagonal
 //     "hex_count": [100, 20000],
+//     "planes": [[1, 0, 0, 0]],          // [nx, ny, nz, d]: the patches lying in n.x = d (symmetry
+//                                        // planes) stay exactly planar: every mesh node on them within
+//                                        // 1e-9 of the diagonal (the plane must hold a whole patch)
 //     "error": "open boundary"           // instead of the above: must fail with an error containing this
 //   }
 // }
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +37,7 @@ struct ScenarioExpect {
   std::optional<double> hausdorff_relative;
   std::optional<double> curve_deviation_relative;
   std::optional<long> hex_count_min, hex_count_max;
+  std::vector<std::array<double, 4>> planes;  // n (unit after loading) and d of n.x = d
   std::optional<std::string> error;  // substring of the expected error message
 };
 
@@ -65,6 +70,7 @@ struct ScenarioOutcome {
   double hausdorff_relative = 0, curve_deviation_relative = 0;
   double seconds = 0;
   double peak_rss_mb = 0;
+  double plane_deviation_relative = 0;  // largest distance of a node on an expected plane / diagonal
   std::optional<PipelineResult> result;  // present when the pipeline completed
 };
 

@@ -262,3 +262,50 @@ TEST(FindScenarios, ShippedScenariosAllLoad) {
 
 }  // namespace
 }  // namespace hf
+
+namespace hf {
+namespace {
+
+TEST(LoadScenario, PlanesAreNormalisedAndChecked) {
+  ScratchDir dir;
+  const Scenario s = load_scenario(scenario_folder(
+      dir, "planes", R"({"geometry": {"generator": "box"}, "expect": {"planes": [[2, 0, 0, 0], [0, 0, -1, -1]]}})"));
+  ASSERT_EQ(s.expect.planes.size(), 2u);
+  EXPECT_EQ(s.expect.planes[0], (std::array<double, 4>{1, 0, 0, 0}));
+  EXPECT_EQ(s.expect.planes[1], (std::array<double, 4>{0, 0, -1, -1}));
+  const std::string bad = scenario_folder(dir, "bad_plane",
+                                          R"({"geometry": {"generator": "box"}, "expect": {"planes": [[1, 0, 0]]}})");
+  const std::string e = error_of<InputError>([&] { load_scenario(bad); });
+  EXPECT_NE(e.find("expect.planes[0]"), std::string::npos) << e;
+  const std::string zero = scenario_folder(dir, "zero_plane",
+                                           R"({"geometry": {"generator": "box"}, "expect": {"planes": [[0, 0, 0, 1]]}})");
+  EXPECT_NE(error_of<InputError>([&] { load_scenario(zero); }).find("normal"), std::string::npos);
+}
+
+TEST(RunScenario, SymmetryPlanesStayExactlyPlanar) {
+  ScratchDir dir;
+  // Smoothed: the nodes of the faces x = 0 and z = 1 end exactly on them.
+  ScenarioOutcome o = run_scenario(load_scenario(scenario_folder(
+      dir, "planar", R"({"geometry": {"generator": "box"}, "options": {"cells": 6},
+                         "expect": {"planes": [[1, 0, 0, 0], [0, 0, 1, 1]]}})")));
+  EXPECT_TRUE(o.passed) << (o.failures.empty() ? o.error : o.failures.front());
+  EXPECT_EQ(o.plane_deviation_relative, 0.0);
+  // The primitive mesh alone stands half a cell or more inside: its face nodes are off the plane.
+  o = run_scenario(load_scenario(scenario_folder(
+      dir, "inside", R"({"geometry": {"generator": "box"}, "options": {"cells": 6, "envelope": "none",
+                         "skip-smoothing": true}, "expect": {"planes": [[1, 0, 0, 0]]}})")));
+  EXPECT_FALSE(o.passed);
+  EXPECT_GT(o.plane_deviation_relative, 0.05);
+  ASSERT_FALSE(o.failures.empty());
+  EXPECT_NE(o.failures.back().find("off it"), std::string::npos) << o.failures.back();
+  // A plane through the middle holds no patch: the expectation cannot be checked, which fails.
+  o = run_scenario(load_scenario(scenario_folder(
+      dir, "middle", R"({"geometry": {"generator": "box"}, "options": {"cells": 6},
+                         "expect": {"planes": [[1, 0, 0, 0.5]]}})")));
+  EXPECT_FALSE(o.passed);
+  ASSERT_FALSE(o.failures.empty());
+  EXPECT_NE(o.failures.back().find("no surface patch"), std::string::npos) << o.failures.back();
+}
+
+}  // namespace
+}  // namespace hf
