@@ -86,7 +86,7 @@ void Commands::add_to(CLI::App& app) {
   // --- check --------------------------------------------------------------------------------
   check_ = app.add_subcommand("check", "Check a surface: readability, closedness, manifoldness, orientation, "
                                        "self-intersections, shells; exits non-zero on an error");
-  check_->add_option("input", input_, "Input surface")->required();
+  check_->add_option("input", input_, "Input surface, or a hex mesh (.vtu .inp) whose boundary is checked")->required();
   check_->add_flag("--no-self-intersections", no_self_intersections_, "Skip the self-intersection test");
   check_->add_option("--weld-tolerance", weld_tolerance_, "Weld vertices closer than this (world units)");
 
@@ -176,7 +176,7 @@ int Commands::run_check() {
   read.weld_tolerance_world = weld_tolerance_;
   CheckOptions check;
   check.self_intersections = !no_self_intersections_;
-  SurfaceMesh surface = read_surface(input_, read);
+  SurfaceMesh surface = load_domain_surface(input_, read);  // a hex mesh (.vtu .inp): its boundary
   const SurfaceReport report = check_surface(surface, check);
   std::cout << input_ << "\n" << report.text();
   return report.ok() ? kOk : kBadInput;

@@ -90,6 +90,18 @@ TEST(Cli, CheckOpenSurfaceIsBadInputAndClosedIsOk) {
   EXPECT_EQ(closed.exit_code, kOk) << closed.output;
 }
 
+TEST(Cli, CheckOfAHexMeshChecksItsBoundary) {
+  // The remeshing input: a hex mesh's boundary quads, split into triangles, are the surface.
+  ScratchDir dir;
+  const std::string path = dir.file("block.vtu");
+  write_mesh(path, test::block_mesh(2, 3, 1, 0.5));
+  const auto r = run_hexforge("check " + quoted(path), dir.file("out.txt"));
+  EXPECT_EQ(r.exit_code, kOk) << r.output;
+  // 2 x 3 x 1 block: 2 (2*3 + 2*1 + 3*1) = 22 boundary quads, 44 triangles.
+  EXPECT_NE(r.output.find("44 triangles"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("status: valid"), std::string::npos) << r.output;
+}
+
 TEST(Cli, MeshTinyBoxWritesVtuThatReadsBack) {
   ScratchDir dir;
   const std::string out = dir.file("box.vtu");
