@@ -50,6 +50,17 @@ void warn_about_feature_capture(const PipelineResult& r) {
 
 constexpr int kDefaultCaseCells = 32;  // grid cells along the crank shaft's longest side
 
+// Released constraints: the mesh leaves the surface there.
+void warn_about_rescue(const PipelineResult& r) {
+  if (r.rescue.rounds == 0) return;
+  std::fprintf(stderr,
+               "hexforge: WARNING: smoothing left %d inverted hex(es); %d boundary node(s) around them were released "
+               "from their patch/curve/junction (validity rescue): %d inverted remain, released nodes up to %.4g "
+               "from their targets\n",
+               r.rescue.inverted_before, r.rescue.released_nodes, r.rescue.inverted_after,
+               r.rescue.max_release_distance_world);
+}
+
 // Valid but nearly flat hexes: most solvers reject or lock them, so a passing mesh still says so.
 constexpr double kNearlyFlatScaledJacobian = 0.05;
 
@@ -155,6 +166,7 @@ int Commands::run_mesh() {
   if (!report_path_.empty()) write_text_file_atomic(report_path_, pipeline_report_json(result, resolve_options(options)));
   std::cout << pipeline_summary_table(result) << "written: " << output_ << "\n";
   warn_about_feature_capture(result);
+  warn_about_rescue(result);
   warn_about_nearly_flat(result.quality);
   if (result.quality.nonpositive_scaled_jacobian > 0) {
     std::fprintf(stderr,
@@ -214,6 +226,7 @@ int Commands::run_scenario_command() {
   }
   if (outcome.result) {
     warn_about_feature_capture(*outcome.result);
+    warn_about_rescue(*outcome.result);
     warn_about_nearly_flat(outcome.result->quality);
   }
   outcome.result.reset();  // the table needs the figures only

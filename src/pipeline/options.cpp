@@ -112,6 +112,12 @@ std::vector<OptionSpec> make_specs() {
       });
   add("skip-smoothing", "BOOL", "stop after enveloping (debugging; the mesh keeps its starting geometry)",
       [](PipelineOptions& o, const std::string& s) { o.skip_smoothing = parse_bool_option("skip-smoothing", s); });
+  add("rescue-rounds", "N",
+      "when smoothing leaves inverted hexes, release the constraints of the boundary nodes around them and "
+      "smooth again, at most N times (default 2; 0 = never)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.rescue_rounds = static_cast<int>(parse_integer_option("rescue-rounds", s, 0, 10));
+      });
   return v;
 }
 

@@ -7,8 +7,10 @@
 
 #include "geometry/surface_domain.hpp"
 #include "src/common/errors.hpp"
+#include "src/constraint_target.hpp"
 #include "src/mesh_io.hpp"
 #include "src/mesh_topology.hpp"
+#include "src/quality.hpp"
 
 namespace hf {
 namespace {
@@ -72,6 +74,8 @@ PipelineOptions resolve_options(PipelineOptions o) {
   validate(o.envelope);
   if (!(o.voxels_per_cell == 0.0 || o.voxels_per_cell >= 1.0))
     throw OptionError("voxels-per-cell", "must be 0 (automatic) or at least 1");
+  if (o.rescue_rounds < 0) throw OptionError("rescue-rounds", "must be 0 or more");
+  if (o.rescue_rings < 1) throw OptionError("rescue_rings", "must be at least 1");
   if (!(o.band_cells >= 1.0)) throw OptionError("band-cells", "must be at least 1");
   return o;
 }
@@ -94,6 +98,64 @@ double distance_field_voxels_per_cell(const PipelineOptions& options, const Surf
   const double band_voxels = (options.band_cells + options.grid.gap_cells) * cell_size_world / voxel;
   const double estimated_voxels = 2.0 * (band_voxels + 2.0) * area / (voxel * voxel);
   return estimated_voxels > kFineFieldMaxVoxels ? kCoarse : kFine;
+}
+
+namespace {
+
+std::vector<int> inverted_hexes(const HexMesh& mesh) {
+  std::vector<int> out;
+  for (int h = 0; h < mesh.hex_count(); ++h)
+    if (!(hex_scaled_jacobian(hex_corners(mesh, h)) > 0.0)) out.push_back(h);
+  return out;
+}
+
+}  // namespace
+
+RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const PipelineOptions& options,
+                             const ProgressFn& progress) {
+  RescueReport rep;
+  std::vector<int> bad = inverted_hexes(mesh);
+  rep.inverted_before = static_cast<int>(bad.size());
+  std::vector<std::vector<int>> hexes_of(mesh.node_count());
+  for (int h = 0; h < mesh.hex_count(); ++h)
+    for (int v : mesh.hexes[h]) hexes_of[v].push_back(h);
+  // The smoother works on a copy whose constraints are relaxed; the mesh keeps its roles (export
+  // sets, the report) and takes the positions.
+  HexMesh relaxed = mesh;
+  std::vector<char> released(mesh.node_count(), 0);
+  while (!bad.empty() && rep.rounds < options.rescue_rounds) {
+    std::vector<char> near(mesh.node_count(), 0);
+    for (int h : bad)
+      for (int v : mesh.hexes[h]) near[v] = 1;
+    for (int ring = 0; ring < options.rescue_rings * (rep.rounds + 1); ++ring) {  // wider each round
+      std::vector<char> grown = near;
+      for (int v = 0; v < mesh.node_count(); ++v)
+        if (near[v])
+          for (int h : hexes_of[v])
+            for (int w : mesh.hexes[h]) grown[w] = 1;
+      near.swap(grown);
+    }
+    for (int v = 0; v < mesh.node_count(); ++v)
+      if (near[v] && relaxed.constraints[v].role != NodeRole::Interior) {
+        relaxed.constraints[v] = NodeConstraint{};  // free: kept on no patch or curve
+        if (!released[v]) ++rep.released_nodes;
+        released[v] = 1;
+      }
+    ++rep.rounds;
+    report_progress(progress, "rescue", 0.0, std::to_string(bad.size()) + " inverted hexes");
+    relaxed.positions = mesh.positions;
+    smooth_mesh(relaxed, domain, options.smoothing, progress);
+    const std::vector<int> now = inverted_hexes(relaxed);
+    if (now.size() < bad.size()) mesh.positions = relaxed.positions;  // never worse
+    bad = inverted_hexes(mesh);
+  }
+  rep.inverted_after = static_cast<int>(bad.size());
+  for (int v = 0; v < mesh.node_count(); ++v)
+    if (released[v])
+      rep.max_release_distance_world = std::max(
+          rep.max_release_distance_world,
+          (mesh.positions[v] - constraint_target(domain, mesh.positions[v], mesh.constraints[v])).norm());
+  return rep;
 }
 
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {
@@ -151,6 +213,10 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   if (!o.skip_smoothing) {
     r.smoothing_report = smooth_mesh(r.mesh, *domain, o.smoothing, progress);
     clock.lap("smoothing");
+    if (r.smoothing_report.inverted_hexes > 0 && o.rescue_rounds > 0) {
+      r.rescue = rescue_validity(r.mesh, *domain, o, progress);
+      clock.lap("validity rescue");
+    }
   }
 
   // Quality and fidelity of what we hand out.

@@ -54,6 +54,23 @@ struct PipelineOptions {
   double band_cells = 4.0;
   // Skip smoothing (debugging the earlier stages): the mesh keeps its starting geometry.
   bool skip_smoothing = false;
+  // Validity rescue: when smoothing leaves inverted hexes (their constraints contradict each other,
+  // e.g. around a curve without a path), the boundary nodes within rescue_rings node rings of them
+  // (wider each round) are released from their patch / curve / junction, and the mesh is smoothed
+  // again, up to rescue_rounds times. A valid mesh that leaves the surface locally beats an inverted
+  // one; how far the released nodes end from their targets is reported. 0 rounds: never. (Keeping
+  // them on the surface, any patch, untangled neither cgal_part nor cgal_spool.)
+  int rescue_rounds = 2;
+  int rescue_rings = 1;
+};
+
+// What the validity rescue did (PipelineResult::rescue).
+struct RescueReport {
+  int rounds = 0;                  // smoothing passes run after the first
+  int released_nodes = 0;          // boundary nodes whose constraint was dropped
+  int inverted_before = 0;         // inverted hexes the first smoothing left
+  int inverted_after = 0;          // and after the rescue
+  double max_release_distance_world = 0.0;  // largest distance of a released node from its target
 };
 
 struct StageTime {
@@ -70,6 +87,7 @@ struct PipelineResult {
   PathReport path_report;
   EnvelopeReport envelope_report;
   SmoothingReport smoothing_report;
+  RescueReport rescue;
   HexMesh mesh;
   std::vector<CharacteristicPath> paths;
   QualitySummary quality;
@@ -95,6 +113,11 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& options,
 // the primitive mesh) can differ between the two.
 double distance_field_voxels_per_cell(const PipelineOptions& options, const SurfaceMesh& surface,
                                       double cell_size_world);
+
+// The validity rescue on a smoothed mesh (see PipelineOptions::rescue_rounds): positions change,
+// constraints do not.
+RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const PipelineOptions& options,
+                             const ProgressFn& progress = {});
 
 // Applies the smoothing preset, then validates every option (OptionError names the first bad one).
 PipelineOptions resolve_options(PipelineOptions options);

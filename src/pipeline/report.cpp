@@ -188,6 +188,11 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
   j["characteristic_nodes"] = path_report_json(r.path_report);
   j["envelope"] = envelope_json(r.envelope_report);
   j["smoothing"] = smoothing_json(r.smoothing_report);
+  j["validity_rescue"] = {{"rounds", r.rescue.rounds},
+                          {"released_nodes", r.rescue.released_nodes},
+                          {"inverted_before", r.rescue.inverted_before},
+                          {"inverted_after", r.rescue.inverted_after},
+                          {"max_release_distance_world", r.rescue.max_release_distance_world}};
   j["quality"] = quality_json(r.quality);
   j["quality"]["nodes"] = r.mesh.node_count();
   j["fidelity"] = fidelity_json(r.fidelity);
@@ -220,6 +225,14 @@ std::string pipeline_summary_table(const PipelineResult& r) {
                 r.smoothing_report.converged ? "converged" : "NOT converged", r.smoothing_report.reason.c_str(),
                 r.smoothing_report.max_violation_relative);
   s << line;
+  if (r.rescue.rounds > 0) {
+    std::snprintf(line, sizeof line,
+                  "rescue     %d inverted hexes after smoothing, %d after %d rescue round(s); %d boundary nodes "
+                  "released, up to %.4g from their targets\n",
+                  r.rescue.inverted_before, r.rescue.inverted_after, r.rescue.rounds, r.rescue.released_nodes,
+                  r.rescue.max_release_distance_world);
+    s << line;
+  }
   std::snprintf(line, sizeof line,
                 "quality    %d hexes, scaled Jacobian min %.4f mean %.4f p01 %.4f, inverted/flat %d\n",
                 r.quality.hex_count, r.quality.scaled_jacobian.min, r.quality.scaled_jacobian.mean,
