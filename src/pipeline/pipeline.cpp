@@ -136,7 +136,7 @@ RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const Pipeline
       near.swap(grown);
     }
     for (int v = 0; v < mesh.node_count(); ++v)
-      if (near[v] && relaxed.constraints[v].role != NodeRole::Interior) {
+      if (near[v] && mesh.constraints[v].role != NodeRole::Interior) {
         relaxed.constraints[v] = NodeConstraint{};  // free: kept on no patch or curve
         if (!released[v]) ++rep.released_nodes;
         released[v] = 1;
