@@ -137,6 +137,7 @@ void validate(const SmoothingOptions& o) {
   require(finite_positive(o.untangle_epsilon_relative), "untangle_epsilon_relative", "must be finite and > 0");
   require(finite_positive(o.untangle_epsilon_retry_relative), "untangle_epsilon_retry_relative", "must be finite and > 0");
   require(o.untangle_max_rounds >= 0, "untangle_max_rounds", "must be >= 0");
+  require(o.untangle_local_layers >= 0, "untangle_local_layers", "must be >= 0");
   require(o.untangle_iterations_per_round >= 1, "untangle_iterations_per_round", "must be >= 1");
   require(o.untangle_grow_layers >= 0, "untangle_grow_layers", "must be >= 0");
   require(o.local_newton_iterations >= 1, "local_newton_iterations", "must be >= 1");

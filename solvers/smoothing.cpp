@@ -53,6 +53,37 @@ int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
   return moved;
 }
 
+// The nodes within `layers` hex layers of an inverted hex that `full` frees, and the constrained
+// ones among them: a small problem for untangling a few scattered tangles.
+Setup local_untangle_setup(const HexMesh& mesh, const Setup& full, int layers) {
+  std::vector<std::uint8_t> near(mesh.node_count(), 0);
+  for (const Hex& h : mesh.hexes)
+    if (hex_inverted(mesh, h))
+      for (int v : h) near[v] = 1;
+  for (int l = 0; l < layers; ++l) {
+    std::vector<std::uint8_t> next = near;
+    for (const Hex& h : mesh.hexes) {
+      bool touches = false;
+      for (int v : h) touches = touches || near[v];
+      if (touches)
+        for (int v : h) next[v] = 1;
+    }
+    near.swap(next);
+  }
+  Setup local = full;
+  for (int v = 0; v < mesh.node_count(); ++v) local.is_free[v] = full.is_free[v] && near[v];
+  local.constrained_nodes.clear();
+  for (int v : full.constrained_nodes)
+    if (local.is_free[v]) local.constrained_nodes.push_back(v);
+  collect_free(mesh, local);
+  return local;
+}
+
+double untangle_epsilon(const SmoothingOptions& o, int round) {
+  return round == 0 ? o.untangle_epsilon_relative
+                    : std::max(o.untangle_epsilon_retry_relative * std::pow(0.1, round - 1), kMinUntangleEpsilon);
+}
+
 std::string objective_name(const SmoothingOptions& o) {
   return o.objective == SmoothingObjective::Oddy ? "oddy" : "condition";
 }
@@ -98,7 +129,25 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   build_solver();
   int grow_budget = options.untangle_grow_layers;
   const double l3 = setup.edge_length * setup.edge_length * setup.edge_length;
-  const double eps = options.untangle_epsilon_relative;
+
+  // Scattered tangles first on their own small problem (global method): an LM iteration over
+  // every free node costs the same whether one hex or a thousand are inverted.
+  if (options.method == SmoothingMethod::Global && options.untangle_local_layers > 0 &&
+      min_corner_det_relative(mesh, setup) <= 0.0) {
+    const auto t_local = Clock::now();
+    const Setup local = local_untangle_setup(mesh, setup, options.untangle_local_layers);
+    report.local_untangle_free_nodes = static_cast<int>(local.free_nodes.size());
+    auto local_solver = make_global_solver(mesh, domain, local, options);
+    for (int round = 0; round < options.untangle_max_rounds; ++round) {
+      const double smallest = min_corner_det_relative(mesh, local);
+      if (smallest > 0.0) break;
+      const double e = untangle_epsilon(options, round);
+      report.local_untangle_iterations +=
+          local_solver->solve(options.penalty_xi0, l3 * std::sqrt(e * (e - smallest))).iterations;
+      ++report.local_untangle_rounds;
+    }
+    report.local_untangle_seconds = seconds_since(t_local);
+  }
 
   Measures last = initial;
   double xi = options.penalty_xi0;
@@ -126,9 +175,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
         // Escobar's delta: a small eps first (the regularised optimum itself is untangled, h(det) ~
         // det for det >> delta); if that round fails, a large eps (gets most of a tangle out
         // fast), shrinking tenfold per further round.
-        const double e = untangle_round == 0 ? eps
-                                             : std::max(options.untangle_epsilon_retry_relative * std::pow(0.1, untangle_round - 1),
-                                                        kMinUntangleEpsilon);
+        const double e = untangle_epsilon(options, untangle_round);
         add(solver->solve(r.xi, l3 * std::sqrt(e * (e - smallest))));
         if (min_corner_det_relative(mesh, setup) > 0.0) continue;
         if (++failed_in_a_row >= 2 && grow_budget > 0 && free_around_inverted(mesh, setup) > 0) {
@@ -139,6 +186,11 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
           failed_in_a_row = 0;
           untangle_round = -1;  // the enlarged problem starts again from the large eps
         }
+      }
+      if (s == 0 && report.local_untangle_rounds > 0) {  // the local untangling belongs to step 0
+        r.untangle_rounds += report.local_untangle_rounds;
+        r.iterations += report.local_untangle_iterations;
+        r.termination = "local untangling" + (r.termination.empty() ? "" : "+" + r.termination);
       }
       r.objective_kind = (r.untangle_rounds ? "untangle+" : "") + objective_name(options);
       if (min_corner_det_relative(mesh, setup) > 0.0)
@@ -153,7 +205,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
     r.min_scaled_jacobian = last.min_scaled_jacobian;
     r.mean_scaled_jacobian = last.mean_scaled_jacobian;
     r.inverted_hexes = last.inverted_hexes;
-    r.time_seconds = seconds_since(t_step);
+    r.time_seconds = seconds_since(t_step) + (s == 0 ? report.local_untangle_seconds : 0.0);
     report.steps.push_back(r);
     reported = (s + 1.0) / options.penalty_steps;
     report_progress(progress, "smoothing", reported,

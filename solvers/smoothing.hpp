@@ -96,6 +96,10 @@ struct SmoothingOptions {
   // around them (at most this many times per run) and untangle again: a tangle pinned by kept
   // nodes cannot be undone from inside.
   int untangle_grow_layers = 3;
+  // Global method: before the first penalty step, untangle on a small problem of the free nodes
+  // within this many hex layers of an inverted hex (the rest kept); whatever stays tangled is
+  // then untangled on the whole problem as before. 0: off.
+  int untangle_local_layers = 3;
   // After convergence, put every constrained node exactly on its target unless that inverts a hex.
   bool snap_to_targets = true;
   bool keep_solver_summaries = false;  // copy Ceres' FullReport() of every minimisation into the report
@@ -150,6 +154,12 @@ struct SmoothingReport {
   double mean_scaled_jacobian = 0.0;
   int inverted_hexes = 0;
   int initial_inverted_hexes = 0;
+  // The local untangling before the first step (untangle_local_layers; 0 when off or not needed);
+  // its rounds, iterations and time are also counted in steps[0].
+  int local_untangle_free_nodes = 0;
+  int local_untangle_rounds = 0;
+  int local_untangle_iterations = 0;
+  double local_untangle_seconds = 0.0;
   double time_seconds = 0.0;
 };
 
