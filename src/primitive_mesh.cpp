@@ -577,7 +577,7 @@ double round_down_3(double v) {
   double suggestion = 0.5 * h;
   if (thickness > 0.0) suggestion = std::min(suggestion, thickness / (2.0 + 2.0 * c.gap_world / h));
   suggestion = round_down_3(std::max(suggestion, h / 8.0));
-  throw TopologyError("", what, where, "cell_size_world = " + fmt(suggestion) + " (or a smaller gap_cells)");
+  throw TopologyError(what, where, "cell_size_world = " + fmt(suggestion) + " (or a smaller gap_cells)", suggestion);
 }
 
 HexMesh build_hex_mesh(const Classifier& c, const std::vector<std::uint8_t>& state) {

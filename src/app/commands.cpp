@@ -50,6 +50,10 @@ void warn_about_feature_capture(const PipelineResult& r) {
 
 constexpr int kDefaultCaseCells = 32;  // grid cells along the crank shaft's longest side
 
+void note_refinements(const PipelineResult& r) {
+  for (const std::string& line : r.refinements) std::fprintf(stderr, "hexforge: note: %s\n", line.c_str());
+}
+
 // Released constraints: the mesh leaves the surface there.
 void warn_about_rescue(const PipelineResult& r) {
   if (r.rescue.rounds == 0) return;
@@ -165,6 +169,7 @@ int Commands::run_mesh() {
   write_mesh(output_, result.mesh, write);
   if (!report_path_.empty()) write_text_file_atomic(report_path_, pipeline_report_json(result, resolve_options(options)));
   std::cout << pipeline_summary_table(result) << "written: " << output_ << "\n";
+  note_refinements(result);
   warn_about_feature_capture(result);
   warn_about_rescue(result);
   warn_about_nearly_flat(result.quality);
@@ -225,6 +230,7 @@ int Commands::run_scenario_command() {
                            pipeline_report_json(*outcome.result, resolve_options(options)));
   }
   if (outcome.result) {
+    note_refinements(*outcome.result);
     warn_about_feature_capture(*outcome.result);
     warn_about_rescue(*outcome.result);
     warn_about_nearly_flat(outcome.result->quality);

@@ -39,6 +39,14 @@ class InputError : public Error {
 class TopologyError : public InputError {
  public:
   using InputError::InputError;
+  TopologyError(std::string what, std::string where, std::string hint, double suggested_cell_size_world)
+      : InputError("", std::move(what), std::move(where), std::move(hint)),
+        suggested_cell_size_world_(suggested_cell_size_world) {}
+  // A cell size that would work, in world units; 0 when none is known.
+  double suggested_cell_size_world() const { return suggested_cell_size_world_; }
+
+ private:
+  double suggested_cell_size_world_ = 0.0;
 };
 
 // An option value outside its valid range or set: names the option and what is valid.

@@ -118,6 +118,12 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.rescue_rounds = static_cast<int>(parse_integer_option("rescue-rounds", s, 0, 10));
       });
+  add("refine-attempts", "N",
+      "on a topology error (a wall or feature thinner than the cells), retry at the suggested cell size, at "
+      "most N times (default 0: stop with the error)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.refine_attempts = static_cast<int>(parse_integer_option("refine-attempts", s, 0, 10));
+      });
   return v;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <thread>
 
@@ -22,7 +23,12 @@ class StageClock {
   explicit StageClock(PipelineResult& r) : r_(r), start_(Clock::now()), last_(start_) {}
   void lap(const std::string& stage) {
     const auto now = Clock::now();
-    r_.times.push_back({stage, std::chrono::duration<double>(now - last_).count()});
+    const double seconds = std::chrono::duration<double>(now - last_).count();
+    auto same = std::find_if(r_.times.begin(), r_.times.end(), [&](const StageTime& t) { return t.stage == stage; });
+    if (same != r_.times.end())
+      same->seconds += seconds;  // a stage run again (a topology retry) adds up
+    else
+      r_.times.push_back({stage, seconds});
     last_ = now;
     r_.total_seconds = std::chrono::duration<double>(now - start_).count();
   }
@@ -75,6 +81,7 @@ PipelineOptions resolve_options(PipelineOptions o) {
   if (!(o.voxels_per_cell == 0.0 || o.voxels_per_cell >= 1.0))
     throw OptionError("voxels-per-cell", "must be 0 (automatic) or at least 1");
   if (o.rescue_rounds < 0) throw OptionError("rescue-rounds", "must be 0 or more");
+  if (o.refine_attempts < 0) throw OptionError("refine-attempts", "must be 0 or more");
   if (o.rescue_rings < 1) throw OptionError("rescue_rings", "must be at least 1");
   if (!(o.band_cells >= 1.0)) throw OptionError("band-cells", "must be at least 1");
   return o;
@@ -173,27 +180,41 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   r.features = find_features(surface, o.features);
   clock.lap("features");
 
-  // The distance field's voxel follows the cell size; its band covers the gap and the envelope layers.
-  const Box3 bounds = bounding_box(surface);
-  const double h = resolve_cell_size(o.grid, bounds);
-  report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
-  DomainOptions domain_options;
-  domain_options.voxel_size_world = h / distance_field_voxels_per_cell(o, surface, h);
-  domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * h;
-  const std::unique_ptr<Domain> domain = make_surface_domain(surface, r.features, domain_options);
-  clock.lap("distance field");
-
-  // 2. Primitive mesh, with the domain's topology or a TopologyError.
   ExpectedTopology expected;
   expected.components = r.surface_report.topology.bodies;
   expected.cavities = r.surface_report.topology.cavities;
   expected.genus = r.surface_report.topology.genus_sum;
-  GridOptions grid = o.grid;
-  grid.cell_size_world = h;
-  PrimitiveMesh primitive = build_primitive_mesh(*domain, expected, grid, progress);
+  double h = resolve_cell_size(o.grid, bounding_box(surface));
+  std::unique_ptr<Domain> domain;
+  PrimitiveMesh primitive;
+  for (int attempt = 0;; ++attempt) {
+    // The distance field's voxel follows the cell size; its band covers the gap and the envelope layers.
+    report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
+    DomainOptions domain_options;
+    domain_options.voxel_size_world = h / distance_field_voxels_per_cell(o, surface, h);
+    domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * h;
+    domain = make_surface_domain(surface, r.features, domain_options);
+    clock.lap("distance field");
+
+    // 2. Primitive mesh, with the domain's topology or a TopologyError.
+    GridOptions grid = o.grid;
+    grid.cell_size_world = h;
+    try {
+      primitive = build_primitive_mesh(*domain, expected, grid, progress);
+      clock.lap("primitive mesh");
+      break;
+    } catch (const TopologyError& e) {
+      clock.lap("primitive mesh");
+      const double next = e.suggested_cell_size_world();
+      if (attempt >= o.refine_attempts || !(next > 0.0 && next < h)) throw;
+      char line[64];
+      std::snprintf(line, sizeof line, "; retrying at cell size %.4g (was %.4g)", next, h);
+      r.refinements.push_back(e.defect() + line);
+      h = next;
+    }
+  }
   r.grid = primitive.grid;
   r.primitive_report = primitive.report;
-  clock.lap("primitive mesh");
 
   // 3. Characteristic nodes.
   report_progress(progress, "paths", 0.0);

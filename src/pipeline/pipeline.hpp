@@ -62,6 +62,10 @@ struct PipelineOptions {
   // them on the surface, any patch, untangled neither cgal_part nor cgal_spool.)
   int rescue_rounds = 2;
   int rescue_rings = 1;
+  // On a TopologyError (a wall or a feature thinner than the cells), retry at the cell size the
+  // error suggests, at most this many times (0: stop with the error, the default: a finer grid can
+  // mean many more hexes, so the user chooses).
+  int refine_attempts = 0;
 };
 
 // What the validity rescue did (PipelineResult::rescue).
@@ -88,6 +92,7 @@ struct PipelineResult {
   EnvelopeReport envelope_report;
   SmoothingReport smoothing_report;
   RescueReport rescue;
+  std::vector<std::string> refinements;  // one line per topology retry (refine_attempts)
   HexMesh mesh;
   std::vector<CharacteristicPath> paths;
   QualitySummary quality;

@@ -188,6 +188,7 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
   j["characteristic_nodes"] = path_report_json(r.path_report);
   j["envelope"] = envelope_json(r.envelope_report);
   j["smoothing"] = smoothing_json(r.smoothing_report);
+  j["refinements"] = r.refinements;
   j["validity_rescue"] = {{"rounds", r.rescue.rounds},
                           {"released_nodes", r.rescue.released_nodes},
                           {"inverted_before", r.rescue.inverted_before},

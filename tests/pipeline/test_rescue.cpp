@@ -1,6 +1,9 @@
-// The validity rescue: released constraints let the smoother untangle what they pinned.
+// The validity rescue (released constraints let the smoother untangle what they pinned) and the
+// topology retry at the suggested cell size.
 #include <gtest/gtest.h>
 
+#include "geometry/shapes.hpp"
+#include "src/common/errors.hpp"
 #include "src/pipeline/pipeline.hpp"
 #include "src/quality.hpp"
 #include "support/smoothing_domain.hpp"
@@ -54,6 +57,34 @@ TEST(ValidityRescue, ZeroRoundsLeaveTheMeshAlone) {
   EXPECT_EQ(r.released_nodes, 0);
   EXPECT_EQ(r.inverted_after, r.inverted_before);
   EXPECT_EQ(m.positions, before);
+}
+
+}  // namespace
+}  // namespace hf
+
+namespace hf {
+namespace {
+
+TEST(TopologyRefinement, RetriesAtTheSuggestedCellSize) {
+  // A 10 x 10 x 1 plate at 10 cells (1.0 each) keeps no cell: a TopologyError with a suggestion.
+  const SurfaceMesh plate = shapes::box(Vec3(0, 0, 0), Vec3(10, 10, 1));
+  PipelineOptions o;
+  o.grid.cells_along_longest = 10;
+  o.skip_smoothing = true;
+  try {
+    run_pipeline(plate, o);
+    ADD_FAILURE() << "no TopologyError";
+  } catch (const TopologyError& e) {
+    EXPECT_GT(e.suggested_cell_size_world(), 0.0);
+    EXPECT_LT(e.suggested_cell_size_world(), 1.0);
+  }
+  o.refine_attempts = 3;
+  const PipelineResult r = run_pipeline(plate, o);
+  ASSERT_FALSE(r.refinements.empty());
+  EXPECT_LE(r.refinements.size(), 3u);
+  EXPECT_LT(r.grid.cell_size_world, 1.0);
+  EXPECT_GT(r.mesh.hex_count(), 0);
+  EXPECT_NE(r.refinements.front().find("retrying at cell size"), std::string::npos) << r.refinements.front();
 }
 
 }  // namespace
