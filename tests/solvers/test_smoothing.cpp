@@ -9,6 +9,7 @@
 #include "solvers/smoothing_detail.hpp"
 #include "src/common/errors.hpp"
 #include "src/constraint_target.hpp"
+#include "src/quality.hpp"
 #include "support/smoothing_domain.hpp"
 
 using namespace hf;
@@ -80,6 +81,28 @@ TEST(Smoothing, InvertedElementIsUntangled) {
   EXPECT_EQ(r.steps[0].objective_kind, "untangle+oddy");
   EXPECT_GE(r.steps[0].untangle_rounds, 1);
   EXPECT_LT((m.positions[v] - Vec3(1, 1, 1)).norm(), 1e-3);
+}
+
+TEST(Smoothing, PositiveCornersWithANegativeCentreCountAsInvertedAndUntangle) {
+  // A hex (found by random search) whose 8 corner determinants are all positive (0.05 .. 3.9) but
+  // whose centre frame (Verdict's ninth point) has determinant -3.69: Verdict's scaled Jacobian is
+  // negative, so the smoother must treat it as inverted.
+  HexMesh m;
+  m.positions = {{-0.1209, 0.8331, -0.9963}, {0.2117, 0.0563, -1.9874}, {0.7359, 0.0897, -0.5902},
+                 {1.2955, 0.6551, -1.3264},  {0.5478, -0.6050, 0.9156}, {0.6281, 0.3586, 0.4562},
+                 {0.6961, 1.0768, 0.2999},   {0.0838, -0.1095, 0.9438}};
+  m.hexes = {{0, 1, 2, 3, 4, 5, 6, 7}};
+  ASSERT_EQ(inverted_hexes(m), 0);  // every corner positive
+  EXPECT_LT(smoothing_detail::centre_det(m, m.hexes[0]), 0.0);
+  EXPECT_LT(hex_scaled_jacobian(hex_corners(m, 0)), 0.0);
+  EXPECT_TRUE(smoothing_detail::hex_inverted(m, m.hexes[0]));
+  const test::SmoothingBoxDomain box({-2, -2, -2}, {2, 2, 2});  // no node is constrained to it
+  const SmoothingReport r = smooth_mesh(m, box, SmoothingOptions{});
+  EXPECT_EQ(r.initial_inverted_hexes, 1);
+  EXPECT_EQ(r.inverted_hexes, 0) << r.reason;
+  EXPECT_GT(smoothing_detail::centre_det(m, m.hexes[0]), 0.0);
+  EXPECT_EQ(inverted_hexes(m), 0);
+  EXPECT_GT(hex_scaled_jacobian(hex_corners(m, 0)), 0.0);
 }
 
 TEST(Smoothing, FlatPillowedBoxEndsValidOnFacesEdgesAndCorners) {
