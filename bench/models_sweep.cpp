@@ -35,6 +35,7 @@
 
 #include "src/common/errors.hpp"
 #include "src/pipeline/pipeline.hpp"
+#include "src/pipeline/regression.hpp"
 
 namespace {
 
@@ -268,13 +269,6 @@ Row run_forked(const std::string& path, const SweepSettings& settings, int time_
   return row;
 }
 
-std::string csv_quote(const std::string& s) {
-  if (s.find_first_of(",\"") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-
 bool is_model_file(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -378,9 +372,9 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     if (csv) {
       for (size_t c = 0; c < kColumns.size(); ++c)
-        std::fprintf(csv, "%s%s", c ? "," : "", csv_quote(row.get(kColumns[c].first)).c_str());
+        std::fprintf(csv, "%s%s", c ? "," : "", hf::csv_escape(row.get(kColumns[c].first)).c_str());
       for (const char* key : {"stage", "stage_seconds", "path_kinds", "path_first", "suggest"})
-        std::fprintf(csv, ",%s", csv_quote(row.get(key)).c_str());
+        std::fprintf(csv, ",%s", hf::csv_escape(row.get(key)).c_str());
       std::fprintf(csv, "\n");
       std::fflush(csv);
     }

@@ -152,9 +152,11 @@ RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const Pipeline
     report_progress(progress, "rescue", 0.0, std::to_string(bad.size()) + " inverted hexes");
     relaxed.positions = mesh.positions;
     smooth_mesh(relaxed, domain, options.smoothing, progress);
-    const std::vector<int> now = inverted_hexes(relaxed);
-    if (now.size() < bad.size()) mesh.positions = relaxed.positions;  // never worse
-    bad = inverted_hexes(mesh);
+    std::vector<int> now = inverted_hexes(relaxed);
+    if (now.size() < bad.size()) {  // never worse
+      mesh.positions = relaxed.positions;
+      bad = std::move(now);
+    }
   }
   rep.inverted_after = static_cast<int>(bad.size());
   for (int v = 0; v < mesh.node_count(); ++v)

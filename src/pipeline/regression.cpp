@@ -29,14 +29,14 @@ json outcome_json(const ScenarioOutcome& o) {
   return j;
 }
 
+}  // namespace
+
 std::string csv_escape(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string out = "\"";
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
   return out + "\"";
 }
-
-}  // namespace
 
 bool RegressionRun::all_passed() const {
   for (const auto& o : outcomes)

@@ -21,6 +21,9 @@ struct RegressionRun {
 
 RegressionRun run_regression(const std::string& dir, const RegressionOptions& options, const ProgressFn& progress = {});
 
+// One CSV field: quoted (quotes doubled) when it holds a comma, a quote or a newline.
+std::string csv_escape(const std::string& s);
+
 // Table columns: scenario, hexes, min / mean scaled Jacobian, Hausdorff, curve deviation, time, pass/fail.
 std::string regression_table(const std::vector<ScenarioOutcome>& outcomes);
 std::string regression_csv(const std::vector<ScenarioOutcome>& outcomes);
