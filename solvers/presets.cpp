@@ -126,6 +126,7 @@ void validate(const SmoothingOptions& o) {
   auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   require(o.num_threads >= 1, "num_threads", "must be >= 1, got " + std::to_string(o.num_threads));
   require(finite_positive(o.penalty_xi0), "penalty_xi0", "must be finite and > 0");
+  require(finite_positive(o.untangle_penalty_xi), "untangle_penalty_xi", "must be finite and > 0");
   require(std::isfinite(o.penalty_growth) && o.penalty_growth > 1.0, "penalty_growth", "must be finite and > 1");
   require(o.penalty_steps >= 1, "penalty_steps", "must be >= 1, got " + std::to_string(o.penalty_steps));
   require(finite_positive(o.tolerance_relative), "tolerance_relative", "must be finite and > 0");

@@ -79,9 +79,33 @@ Setup local_untangle_setup(const HexMesh& mesh, const Setup& full, int layers) {
   return local;
 }
 
-double untangle_epsilon(const SmoothingOptions& o, int round) {
-  return round == 0 ? o.untangle_epsilon_relative
-                    : std::max(o.untangle_epsilon_retry_relative * std::pow(0.1, round - 1), kMinUntangleEpsilon);
+// Escobar's eps across untangling rounds: the small first eps as long as each round leaves fewer
+// hexes inverted (delta shrinks with the smallest determinant, so it closes in); once a round
+// makes no progress, the large retry eps (gets most of a tangle out fast), tenfold smaller per
+// further round. Measured on the crank shaft at 84 cells: the local problem leaves 3 of ~300
+// inverted after the first round; jumping to the large eps there re-tangled 41 and never
+// recovered in four rounds, a second small round finishes.
+class UntangleEpsilon {
+ public:
+  explicit UntangleEpsilon(const SmoothingOptions& o) : o_(o) {}
+  double value() const {
+    return retries_ == 0 ? o_.untangle_epsilon_relative
+                         : std::max(o_.untangle_epsilon_retry_relative * std::pow(0.1, retries_ - 1), kMinUntangleEpsilon);
+  }
+  void after_round(int inverted_before, int inverted_after) {
+    if (retries_ > 0 || inverted_after >= inverted_before) ++retries_;
+  }
+  void restart() { retries_ = 0; }
+
+ private:
+  const SmoothingOptions& o_;
+  int retries_ = 0;
+};
+
+int inverted_hexes_in(const HexMesh& mesh, const Setup& setup) {
+  int n = 0;
+  for (int h : setup.hexes) n += hex_inverted(mesh, mesh.hexes[h]) ? 1 : 0;
+  return n;
 }
 
 std::string objective_name(const SmoothingOptions& o) {
@@ -138,20 +162,23 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
     const Setup local = local_untangle_setup(mesh, setup, options.untangle_local_layers);
     report.local_untangle_free_nodes = static_cast<int>(local.free_nodes.size());
     auto local_solver = make_global_solver(mesh, domain, local, options);
+    UntangleEpsilon eps(options);
     for (int round = 0; round < options.untangle_max_rounds; ++round) {
       const double smallest = min_corner_det_relative(mesh, local);
       if (smallest > 0.0) break;
-      const double e = untangle_epsilon(options, round);
+      const int before = inverted_hexes_in(mesh, local);
+      const double e = eps.value();
       report.local_untangle_iterations +=
-          local_solver->solve(options.penalty_xi0, l3 * std::sqrt(e * (e - smallest))).iterations;
+          local_solver->solve(options.untangle_penalty_xi, l3 * std::sqrt(e * (e - smallest))).iterations;
       ++report.local_untangle_rounds;
+      eps.after_round(before, inverted_hexes_in(mesh, local));
     }
     report.local_untangle_seconds = seconds_since(t_local);
   }
 
   Measures last = initial;
   double xi = options.penalty_xi0;
-  int untangle_round = 0;  // over the whole run: eps shrinks tenfold per round (continuation)
+  UntangleEpsilon eps(options);  // over the whole run (continuation)
   for (int s = 0; s < options.penalty_steps; ++s) {
     step_now = s;
     const auto t_step = Clock::now();
@@ -169,14 +196,16 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
       add(solver->solve(r.xi, 0.0));
     } else {
       int failed_in_a_row = 0;
-      for (; r.untangle_rounds < options.untangle_max_rounds; ++r.untangle_rounds, ++untangle_round) {
+      for (; r.untangle_rounds < options.untangle_max_rounds; ++r.untangle_rounds) {
         const double smallest = min_corner_det_relative(mesh, setup);
         if (smallest > 0.0) break;
-        // Escobar's delta: a small eps first (the regularised optimum itself is untangled, h(det) ~
-        // det for det >> delta); if that round fails, a large eps (gets most of a tangle out
-        // fast), shrinking tenfold per further round.
-        const double e = untangle_epsilon(options, untangle_round);
-        add(solver->solve(r.xi, l3 * std::sqrt(e * (e - smallest))));
+        // Escobar's delta: the regularised optimum itself is untangled when eps is small (h(det) ~
+        // det for det >> delta); UntangleEpsilon says when to take a large one.
+        const int before = inverted_hexes_in(mesh, setup);
+        const double e = eps.value();
+        r.untangle_xi = options.untangle_penalty_xi;
+        add(solver->solve(r.untangle_xi, l3 * std::sqrt(e * (e - smallest))));
+        eps.after_round(before, inverted_hexes_in(mesh, setup));
         if (min_corner_det_relative(mesh, setup) > 0.0) continue;
         if (++failed_in_a_row >= 2 && grow_budget > 0 && free_around_inverted(mesh, setup) > 0) {
           --grow_budget;
@@ -184,13 +213,14 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
           build_solver();
           report.free_nodes = static_cast<int>(setup.free_nodes.size());
           failed_in_a_row = 0;
-          untangle_round = -1;  // the enlarged problem starts again from the large eps
+          eps.restart();  // the enlarged problem starts again from the small eps
         }
       }
       if (s == 0 && report.local_untangle_rounds > 0) {  // the local untangling belongs to step 0
         r.untangle_rounds += report.local_untangle_rounds;
         r.iterations += report.local_untangle_iterations;
         r.termination = "local untangling" + (r.termination.empty() ? "" : "+" + r.termination);
+        r.untangle_xi = options.untangle_penalty_xi;
       }
       r.objective_kind = (r.untangle_rounds ? "untangle+" : "") + objective_name(options);
       if (min_corner_det_relative(mesh, setup) > 0.0)

@@ -73,8 +73,16 @@ struct SmoothingOptions {
   // rest keep their positions (deep primitive cells are already cubes). Negative: every node.
   // Nodes of inverted hexes are always optimised.
   int free_layers = 1;
-  double penalty_xi0 = 30.0;      // xi of the first penalty step (dimensionless: distances are / L)
+  // xi of the first penalty step of the metric phase (dimensionless: distances are / L), and its
+  // growth after each step. The penalty pulls a node to its closest target point, so a stiff one
+  // still lets nodes slide along their patch or curve: it need not start soft once the mesh is
+  // untangled. Measured on the crank shaft at 84 cells (76k hexes): starting at 3e5 instead of 30
+  // takes 2 metric steps instead of 4, 21 s instead of 39, min scaled Jacobian 0.175 instead of 0.169.
+  double penalty_xi0 = 3e5;
   double penalty_growth = 100.0;  // xi is multiplied by this after each step that ends untangled; > 1
+  // xi while untangling (the regularised phase): soft, so that boundary nodes may leave their
+  // surface to undo a tangle. At 3e5 the crank-shaft envelope stays tangled for 400 iterations.
+  double untangle_penalty_xi = 30.0;
   int penalty_steps = 8;        // at most this many penalty steps; >= 1
   // Converged when every constrained node is within tolerance_relative * L of its target.
   double tolerance_relative = 1e-3;
@@ -119,6 +127,7 @@ std::vector<std::string> smoothing_preset_names();
 struct SmoothingStepReport {
   int step = 0;
   double xi = 0.0;  // penalty constant of this step (0 for the Laplacian method, which projects)
+  double untangle_xi = 0.0;  // penalty constant of its untangling rounds (0: none)
   // What was minimised: "oddy" / "condition" (pure metric), "untangle+oddy" / "untangle+condition"
   // (regularised first, then pure), "untangle" (still tangled after untangle_max_rounds), "laplacian".
   std::string objective_kind;

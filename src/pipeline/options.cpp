@@ -78,13 +78,17 @@ std::vector<OptionSpec> make_specs() {
       });
   add("objective", "NAME", "override the preset's objective: oddy, condition",
       [](PipelineOptions& o, const std::string& s) { o.smoothing_overrides.objective = parse_smoothing_objective(s); });
-  add("penalty-start", "XI", "penalty constant of the first step (dimensionless, > 0)",
+  add("penalty-start", "XI", "penalty constant of the first step once the mesh is untangled (dimensionless, > 0)",
       [](PipelineOptions& o, const std::string& s) {
         o.smoothing_overrides.penalty_xi0 = parse_number_option("penalty-start", s, 1e-12, 1e12);
       });
   add("penalty-growth", "FACTOR", "penalty multiplier between steps (> 1)",
       [](PipelineOptions& o, const std::string& s) {
         o.smoothing_overrides.penalty_growth = parse_number_option("penalty-growth", s, 1.000001, 1e6);
+      });
+  add("untangle-penalty", "XI", "penalty constant while untangling (soft: boundary nodes may leave the surface; > 0)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.smoothing_overrides.untangle_penalty_xi = parse_number_option("untangle-penalty", s, 1e-12, 1e12);
       });
   add("penalty-steps", "N", "at most this many penalty steps",
       [](PipelineOptions& o, const std::string& s) {

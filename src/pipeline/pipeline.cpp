@@ -68,6 +68,7 @@ PipelineOptions resolve_options(PipelineOptions o) {
   if (x.objective) o.smoothing.objective = *x.objective;
   if (x.penalty_xi0) o.smoothing.penalty_xi0 = *x.penalty_xi0;
   if (x.penalty_growth) o.smoothing.penalty_growth = *x.penalty_growth;
+  if (x.untangle_penalty_xi) o.smoothing.untangle_penalty_xi = *x.untangle_penalty_xi;
   if (x.penalty_steps) o.smoothing.penalty_steps = *x.penalty_steps;
   if (x.max_iterations_per_step) o.smoothing.max_iterations_per_step = *x.max_iterations_per_step;
   if (x.free_layers) o.smoothing.free_layers = *x.free_layers;

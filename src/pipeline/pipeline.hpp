@@ -30,6 +30,7 @@ struct SmoothingOverrides {
   std::optional<SmoothingObjective> objective;
   std::optional<double> penalty_xi0;
   std::optional<double> penalty_growth;
+  std::optional<double> untangle_penalty_xi;
   std::optional<int> penalty_steps;
   std::optional<int> max_iterations_per_step;
   std::optional<int> free_layers;

@@ -76,6 +76,7 @@ json smoothing_json(const SmoothingReport& s) {
   for (const auto& st : s.steps)
     steps.push_back({{"step", st.step},
                      {"xi", st.xi},
+                     {"untangle_xi", st.untangle_xi},
                      {"objective_kind", st.objective_kind},
                      {"objective", st.objective},
                      {"max_violation_relative", st.max_violation_relative},

@@ -64,6 +64,7 @@ TEST(Smoothing, DisplacedInteriorNodeReturnsToItsGridPosition) {
   ASSERT_FALSE(r.steps.empty());
   EXPECT_DOUBLE_EQ(r.steps[0].xi, SmoothingOptions{}.penalty_xi0);
   EXPECT_EQ(r.steps[0].objective_kind, "oddy");
+  EXPECT_EQ(r.steps[0].untangle_xi, 0.0);  // nothing to untangle
 }
 
 TEST(Smoothing, InvertedElementIsUntangled) {
@@ -80,6 +81,9 @@ TEST(Smoothing, InvertedElementIsUntangled) {
   EXPECT_EQ(r.inverted_hexes, 0);
   EXPECT_EQ(r.steps[0].objective_kind, "untangle+oddy");
   EXPECT_GE(r.steps[0].untangle_rounds, 1);
+  // Untangled under the soft penalty, smoothed under the stiff one.
+  EXPECT_DOUBLE_EQ(r.steps[0].untangle_xi, SmoothingOptions{}.untangle_penalty_xi);
+  EXPECT_DOUBLE_EQ(r.steps[0].xi, SmoothingOptions{}.penalty_xi0);
   EXPECT_LT((m.positions[v] - Vec3(1, 1, 1)).norm(), 1e-3);
 }
 
@@ -352,6 +356,7 @@ TEST(SmoothingOptions, InvalidValuesAreRejected) {
   };
   bad([](SmoothingOptions& o) { o.num_threads = 0; });
   bad([](SmoothingOptions& o) { o.penalty_xi0 = 0.0; });
+  bad([](SmoothingOptions& o) { o.untangle_penalty_xi = -1.0; });
   bad([](SmoothingOptions& o) { o.penalty_growth = 1.0; });
   bad([](SmoothingOptions& o) { o.penalty_steps = 0; });
   bad([](SmoothingOptions& o) { o.tolerance_relative = -1.0; });
