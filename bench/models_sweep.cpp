@@ -8,7 +8,8 @@
 // a row too.
 //
 //   bench_models_sweep [--csv out.csv] [--time-limit 300] [--threads 1] [--cells-along N] [--models DIR]
-//                      [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]
+//                      [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N]
+//                      [--rescue-rounds N] [--write DIR] [filter...]
 //
 // filter: substrings of file names; a model runs if it matches any (all run when none is given).
 // --threads: passed to PipelineOptions::threads (default 1: the bench machine is shared).
@@ -17,7 +18,17 @@
 // --envelope: EnvelopeOptions::scheme (none, mode1, double-mode2, double-nonisomorphic; default: the
 //   pipeline's). --skip-smoothing: stop after enveloping (quality columns then describe the enveloped
 //   mesh). --voxels-per-cell: PipelineOptions::voxels_per_cell (default: the pipeline's rule).
+// --rescue-rounds N: PipelineOptions::rescue_rounds (default: the pipeline's).
+// --write DIR: per model, DIR/<model>.vtu (the returned mesh, for an independent checker) and
+//   DIR/<model>.diag.txt: every hex with scaled Jacobian < 0.01, with its layer, element Type, scaled
+//   Jacobian as enveloped (a second, unsmoothed run of the same model: the pipeline is deterministic,
+//   so hex ids match), its nodes' constraints and the nearest curve / junction. Costs a second
+//   enveloping run, which is in `seconds` and `cpu_s` but not in `pipe_s`.
+// Columns: smooth_s = smoothing + validity rescue seconds (wall, the pipeline's stage clock),
+//   pipe_s = run_pipeline's own total (PipelineResult::total_seconds), cpu_s = the child's user +
+//   system CPU seconds, rescue = rounds:inverted before>after.
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -34,6 +45,7 @@
 #include <vector>
 
 #include "src/common/errors.hpp"
+#include "src/mesh_io.hpp"
 #include "src/pipeline/pipeline.hpp"
 #include "src/pipeline/regression.hpp"
 
@@ -49,7 +61,7 @@ const std::vector<std::pair<std::string, int>> kColumns = {
     {"hd_cells", 8},    {"hd_gt1", 6},     {"hd_final", 8},   {"hdf_gt1", 7},     {"types_prim", 22}, {"types_step1", 22}, {"types_final", 22},
     {"non_t0", 6},
     {"hexes", 7},       {"minSJ", 7},      {"meanSJ", 7},     {"inv_start", 9},  {"inverted", 8},   {"max_viol", 9},
-    {"hausdorff", 9},   {"seconds", 8},    {"status", 0},
+    {"hausdorff", 9},   {"rescue", 8},     {"smooth_s", 8},   {"pipe_s", 8},     {"seconds", 8},    {"cpu_s", 8},     {"status", 0},
 };
 
 std::string clean(std::string s, size_t max_length) {
@@ -90,7 +102,103 @@ struct SweepSettings {
   std::string envelope;         // empty: the pipeline's default scheme
   bool skip_smoothing = false;
   double voxels_per_cell = -1;  // < 0: the pipeline's default
+  std::string write_dir;        // non-empty: write the mesh and the low-quality hex diagnosis here
+  int rescue_rounds = -1;       // < 0: the pipeline's default
 };
+
+const char* layer_name(const hf::HexMesh& mesh, int hex) {
+  if (mesh.layer.empty()) return "primitive";
+  switch (mesh.layer[hex]) {
+    case hf::HexLayer::Primitive: return "primitive";
+    case hf::HexLayer::EnvelopeStep1: return "step1";
+    case hf::HexLayer::EnvelopeStep2: return "step2";
+  }
+  return "?";
+}
+
+const char* type_name(hf::ElementType t) {
+  switch (t) {
+    case hf::ElementType::Internal: return "internal";
+    case hf::ElementType::Type0: return "T0";
+    case hf::ElementType::Type1: return "T1";
+    case hf::ElementType::Type2: return "T2";
+    case hf::ElementType::Type3: return "T3";
+  }
+  return "?";
+}
+
+double segment_distance(const hf::Vec3& p, const hf::Vec3& a, const hf::Vec3& b) {
+  const hf::Vec3 ab = b - a;
+  const double len2 = ab.dot(ab);
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * ab)).norm();
+}
+
+// The text of DIR/<model>.diag.txt (see --write): one line per hex with scaled Jacobian < 0.01.
+std::string diagnose(const hf::PipelineResult& r, const hf::HexMesh& enveloped) {
+  using namespace hf;
+  const double h = r.path_report.cell_size_world;
+  const std::vector<ElementType> types = boundary_element_types(r.mesh);
+  std::vector<char> has_path(r.features.curves.size(), 0);
+  for (const CurvePathReport& c : r.path_report.curves)
+    if (c.curve >= 0 && c.curve < static_cast<int>(has_path.size())) has_path[c.curve] = c.node_count > 0;
+  std::string out = "# hex sj sj_enveloped layer type | node constraints (J junction, C curve, S patch, I interior;"
+                    " * = curve without a path) | nearest curve (path?) and junction, distance in cells\n";
+  const char role_letter[] = {'J', 'C', 'S', 'I'};
+  int listed = 0, inverted = 0, inverted_at_start = 0;
+  std::map<std::string, int> by_layer_type;
+  for (int hex = 0; hex < r.mesh.hex_count(); ++hex) {
+    const double sj = hex_scaled_jacobian(hex_corners(r.mesh, hex));
+    if (sj >= 0.01) continue;
+    ++listed;
+    const bool same_topology = enveloped.hex_count() == r.mesh.hex_count();
+    const double sj0 = same_topology ? hex_scaled_jacobian(hex_corners(enveloped, hex)) : std::nan("");
+    if (!(sj > 0)) {
+      ++inverted;
+      inverted_at_start += !(sj0 > 0);
+    }
+    ++by_layer_type[std::string(layer_name(r.mesh, hex)) + "/" + type_name(types[hex])];
+    Vec3 centre = Vec3::Zero();
+    std::string nodes;
+    for (int v : r.mesh.hexes[hex]) {
+      centre += r.mesh.positions[v] / 8.0;
+      const NodeConstraint c = r.mesh.constraints.empty() ? NodeConstraint{} : r.mesh.constraints[v];
+      nodes += role_letter[static_cast<int>(c.role)];
+      if (c.role != NodeRole::Interior) nodes += std::to_string(c.id);
+      if (c.role == NodeRole::Curve && c.id >= 0 && c.id < static_cast<int>(has_path.size()) && !has_path[c.id])
+        nodes += "*";
+      nodes += " ";
+    }
+    int best_curve = -1;
+    double best_curve_d = 1e300;
+    for (size_t c = 0; c < r.features.curves.size(); ++c) {
+      const std::vector<int>& vs = r.features.curves[c].vertices;
+      const size_t n = vs.size();
+      for (size_t i = 0; i + (r.features.curves[c].closed ? 0 : 1) < n; ++i) {
+        const double d = segment_distance(centre, r.surface.vertices[vs[i]], r.surface.vertices[vs[(i + 1) % n]]);
+        if (d < best_curve_d) best_curve_d = d, best_curve = static_cast<int>(c);
+      }
+    }
+    int best_junction = -1;
+    double best_junction_d = 1e300;
+    for (size_t j = 0; j < r.features.junctions.size(); ++j) {
+      const double d = (centre - r.surface.vertices[r.features.junctions[j].vertex]).norm();
+      if (d < best_junction_d) best_junction_d = d, best_junction = static_cast<int>(j);
+    }
+    char line[512];
+    std::snprintf(line, sizeof line, "hex %d sj %.4f sj_enveloped %.4f %s %s | %s| curve %d (%s, patches %d/%d) %.2f junction %d %.2f\n",
+                  hex, sj, sj0, layer_name(r.mesh, hex), type_name(types[hex]), nodes.c_str(), best_curve,
+                  best_curve < 0 ? "-" : has_path[best_curve] ? "path" : "no path",
+                  best_curve < 0 ? -1 : r.features.curves[best_curve].patch_left,
+                  best_curve < 0 ? -1 : r.features.curves[best_curve].patch_right, best_curve_d / h, best_junction,
+                  best_junction < 0 ? 0.0 : best_junction_d / h);
+    out += line;
+  }
+  std::string summary = "# " + std::to_string(listed) + " hexes below 0.01, " + std::to_string(inverted) +
+                        " with sj <= 0 (" + std::to_string(inverted_at_start) + " of them already <= 0 as enveloped);";
+  for (const auto& [k, n] : by_layer_type) summary += " " + k + " " + std::to_string(n);
+  return summary + "\n" + out;
+}
 
 int run_model(const std::string& path, const SweepSettings& settings, int fd) {
   using namespace hf;
@@ -103,6 +211,7 @@ int run_model(const std::string& path, const SweepSettings& settings, int fd) {
     if (!settings.envelope.empty()) options.envelope.scheme = parse_envelope_scheme(settings.envelope);
     options.skip_smoothing = settings.skip_smoothing;
     if (settings.voxels_per_cell >= 0) options.voxels_per_cell = settings.voxels_per_cell;
+    if (settings.rescue_rounds >= 0) options.rescue_rounds = settings.rescue_rounds;
     SurfaceMesh surface = load_domain_surface(path, options.read);
     send(fd, "tris", std::to_string(surface.triangles.size()));
     send(fd, "cell", fmt("%.4g", resolve_cell_size(options.grid, bounding_box(surface))));
@@ -140,7 +249,26 @@ int run_model(const std::string& path, const SweepSettings& settings, int fd) {
       send(fd, "stage", stage);
       send(fd, "stage_seconds", times);
     };
+    HexMesh enveloped;
+    if (!settings.write_dir.empty() && !settings.skip_smoothing) {
+      PipelineOptions unsmoothed = options;
+      unsmoothed.skip_smoothing = true;
+      enveloped = run_pipeline(surface, unsmoothed).mesh;
+    }
     const PipelineResult r = run_pipeline(std::move(surface), options, progress);
+    if (!settings.write_dir.empty()) {
+      const std::string base = settings.write_dir + "/" + fs::path(path).filename().string();
+      write_mesh(base + ".vtu", r.mesh);
+      std::ofstream(base + ".diag.txt") << diagnose(r, settings.skip_smoothing ? r.mesh : enveloped);
+    }
+    double smooth_seconds = 0.0;
+    for (const StageTime& t : r.times)
+      if (t.stage == "smoothing" || t.stage == "validity rescue") smooth_seconds += t.seconds;
+    send(fd, "smooth_s", fmt("%.1f", smooth_seconds));
+    send(fd, "pipe_s", fmt("%.1f", r.total_seconds));
+    if (!settings.skip_smoothing)
+      send(fd, "rescue", std::to_string(r.rescue.rounds) + ":" + std::to_string(r.rescue.inverted_before) + ">" +
+                             std::to_string(r.rescue.inverted_after));
     send(fd, "prim_hexes", std::to_string(r.primitive_report.cells_kept));
     // A path's Hausdorff distance to its curve: the larger of the two one-sided distances, in cells.
     int found = 0, above_one_cell = 0;
@@ -245,8 +373,11 @@ Row run_forked(const std::string& path, const SweepSettings& settings, int time_
   }
   close(fds[0]);
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  struct rusage usage {};
+  while (wait4(pid, &status, 0, &usage) < 0 && errno == EINTR) {
   }
+  row.field["cpu_s"] = fmt("%.1f", static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                                       1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   size_t start = 0;
   while (start < buffer.size()) {
@@ -278,7 +409,8 @@ bool is_model_file(const fs::path& p) {
 int usage(const char* argv0) {
   std::fprintf(stderr,
                "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--cells-along N] [--models DIR]\n"
-               "          [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [filter...]\n",
+               "          [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [--rescue-rounds N]\n"
+               "          [--write DIR] [filter...]\n",
                argv0);
   return 2;
 }
@@ -303,6 +435,8 @@ int main(int argc, char** argv) {
     else if (a == "--skip-smoothing") settings.skip_smoothing = true;
     else if (a == "--voxels-per-cell" && has_value) settings.voxels_per_cell = std::atof(argv[++i]);
     else if (a == "--models" && has_value) models_dir = argv[++i];
+    else if (a == "--write" && has_value) settings.write_dir = argv[++i];
+    else if (a == "--rescue-rounds" && has_value) settings.rescue_rounds = std::atoi(argv[++i]);
     else if (a == "-h" || a == "--help" || a.rfind("--", 0) == 0) return usage(argv[0]);
     else filters.push_back(a);
   }
