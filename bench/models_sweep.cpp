@@ -238,7 +238,9 @@ int run_model(const std::string& path, const SweepSettings& settings, int fd) {
     stage = "pipeline";
     std::string times;
     auto stage_start = std::chrono::steady_clock::now();
-    const ProgressFn progress = [&](std::string_view s, double, std::string_view) {
+    const ProgressFn progress = [&](std::string_view s, double, std::string_view message) {
+      // The last message (e.g. a smoothing step), so a timeout shows how far the stage got.
+      send(fd, "last_progress", std::string(s) + ": " + std::string(message));
       if (s == stage) return;
       const auto now = std::chrono::steady_clock::now();
       if (stage != "pipeline")
@@ -486,7 +488,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     for (size_t c = 0; c < kColumns.size(); ++c) std::fprintf(csv, "%s%s", c ? "," : "", kColumns[c].first.c_str());
-    std::fprintf(csv, ",stage,stage_seconds,path_kinds,path_first,suggest\n");
+    std::fprintf(csv, ",stage,stage_seconds,last_progress,path_kinds,path_first,suggest\n");
     std::fflush(csv);
   }
   for (const auto& [name, width] : kColumns) std::printf("%-*s ", width, name.c_str());
@@ -507,7 +509,7 @@ int main(int argc, char** argv) {
     if (csv) {
       for (size_t c = 0; c < kColumns.size(); ++c)
         std::fprintf(csv, "%s%s", c ? "," : "", hf::csv_escape(row.get(kColumns[c].first)).c_str());
-      for (const char* key : {"stage", "stage_seconds", "path_kinds", "path_first", "suggest"})
+      for (const char* key : {"stage", "stage_seconds", "last_progress", "path_kinds", "path_first", "suggest"})
         std::fprintf(csv, ",%s", hf::csv_escape(row.get(key)).c_str());
       std::fprintf(csv, "\n");
       std::fflush(csv);
