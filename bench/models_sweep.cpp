@@ -186,8 +186,12 @@ std::string diagnose(const hf::PipelineResult& r, const hf::HexMesh& enveloped) 
       if (d < best_junction_d) best_junction_d = d, best_junction = static_cast<int>(j);
     }
     char line[512];
-    std::snprintf(line, sizeof line, "hex %d sj %.4f sj_enveloped %.4f %s %s | %s| curve %d (%s, patches %d/%d) %.2f junction %d %.2f\n",
-                  hex, sj, sj0, layer_name(r.mesh, hex), type_name(types[hex]), nodes.c_str(), best_curve,
+    // Verdict's sentinel (a zero-length edge) prints as "degenerate".
+    const auto sj_text = [](double v) {
+      return is_verdict_sentinel(QualityMetric::ScaledJacobian, v) ? std::string("degenerate") : fmt("%.4f", v);
+    };
+    std::snprintf(line, sizeof line, "hex %d sj %s sj_enveloped %s %s %s | %s| curve %d (%s, patches %d/%d) %.2f junction %d %.2f\n",
+                  hex, sj_text(sj).c_str(), sj_text(sj0).c_str(), layer_name(r.mesh, hex), type_name(types[hex]), nodes.c_str(), best_curve,
                   best_curve < 0 ? "-" : has_path[best_curve] ? "path" : "no path",
                   best_curve < 0 ? -1 : r.features.curves[best_curve].patch_left,
                   best_curve < 0 ? -1 : r.features.curves[best_curve].patch_right, best_curve_d / h, best_junction,
