@@ -20,7 +20,7 @@
 //   mesh). --voxels-per-cell: PipelineOptions::voxels_per_cell (default: the pipeline's rule).
 // --rescue-rounds N: PipelineOptions::rescue_rounds (default: the pipeline's).
 // --write DIR: per model, DIR/<model>.vtu (the returned mesh, for an independent checker) and
-//   DIR/<model>.diag.txt: every hex with scaled Jacobian < 0.01, with its layer, element Type, scaled
+//   DIR/<model>.diag.txt: every hex with scaled Jacobian < 0.01 or degenerate, with its layer, element Type, scaled
 //   Jacobian as enveloped (a second, unsmoothed run of the same model: the pipeline is deterministic,
 //   so hex ids match), its nodes' constraints and the nearest curve / junction. Costs a second
 //   enveloping run, which is in `seconds` and `cpu_s` but not in `pipe_s`.
@@ -149,7 +149,7 @@ std::string diagnose(const hf::PipelineResult& r, const hf::HexMesh& enveloped) 
   std::map<std::string, int> by_layer_type;
   for (int hex = 0; hex < r.mesh.hex_count(); ++hex) {
     const double sj = hex_scaled_jacobian(hex_corners(r.mesh, hex));
-    if (sj >= 0.01) continue;
+    if (sj >= 0.01 && !is_verdict_sentinel(QualityMetric::ScaledJacobian, sj)) continue;
     ++listed;
     const bool same_topology = enveloped.hex_count() == r.mesh.hex_count();
     const double sj0 = same_topology ? hex_scaled_jacobian(hex_corners(enveloped, hex)) : std::nan("");
