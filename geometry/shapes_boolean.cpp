@@ -9,6 +9,7 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,30 @@ ExactMesh to_exact(const SurfaceMesh& s, const char* role) {
   return m;
 }
 
+// Corefinement numbers new vertices and faces in the order its box-intersection filter reports
+// pairs, and that filter (ID_FROM_BOX_ADDRESS) breaks ties by the boxes' heap addresses, so the same
+// input gave different numberings depending on earlier allocations. Renumber by geometry alone:
+// vertices by exact (x, y, z), each triangle rotated to start at its lowest id, triangles sorted.
+void canonical_order(std::vector<EK::Point_3>& pts, std::vector<Triangle>& tris) {
+  std::vector<int> order(pts.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return CGAL::compare_xyz(pts[a], pts[b]) == CGAL::SMALLER; });
+  std::vector<int> rank(pts.size());
+  std::vector<EK::Point_3> sorted;
+  sorted.reserve(pts.size());
+  for (size_t r = 0; r < order.size(); ++r) {
+    rank[order[r]] = static_cast<int>(r);
+    sorted.push_back(pts[order[r]]);
+  }
+  pts = std::move(sorted);
+  for (Triangle& t : tris) {
+    for (int& v : t) v = rank[v];
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps the orientation
+  }
+  std::sort(tris.begin(), tris.end());
+}
+
 // Flat regions are re-triangulated on the exact points (corefinement leaves slivers, and points
 // on tilted planes stop being coplanar once rounded), then every point is rounded once.
 SurfaceMesh to_double(ExactMesh& m) {
@@ -74,6 +99,7 @@ SurfaceMesh to_double(ExactMesh& m) {
     for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) t[k++] = index[v];
     tris.push_back(t);
   }
+  canonical_order(pts, tris);
   if (!internal::retriangulate_flat_regions<EK>(pts, tris))
     throw InvariantError("boolean result is not an oriented manifold");
   internal::drop_unused_vertices(pts, tris);

@@ -12,8 +12,10 @@
 
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <set>
+#include <vector>
 
 #include "src/common/errors.hpp"
 
@@ -314,6 +316,35 @@ TEST(Shapes, BooleanSequenceStaysExact) {
   expect_closed_outward(s, 1, 0);  // a through-slot: genus 1
   // Union 2 + 4 - 1; the slot removes 0.5 x 0.5 x 1 over the low part and 1.5 x 0.5 x 2 over the high.
   EXPECT_NEAR(analyse(s).volume, 5.0 - (0.25 + 1.5), 1e-12);
+}
+
+// The same solid numbered another way: vertex ids reversed, triangles reversed and rotated.
+SurfaceMesh renumbered(const SurfaceMesh& s) {
+  const int nv = static_cast<int>(s.vertices.size());
+  SurfaceMesh r;
+  r.vertices.assign(s.vertices.rbegin(), s.vertices.rend());
+  for (auto t = s.triangles.rbegin(); t != s.triangles.rend(); ++t)
+    r.triangles.push_back({nv - 1 - (*t)[1], nv - 1 - (*t)[2], nv - 1 - (*t)[0]});
+  return r;
+}
+
+// Corefinement numbers its output in the order its box filter reports intersecting pairs, which
+// breaks ties by heap address: the result must be numbered by geometry alone, or the same input
+// meshes differently depending on what the process allocated before. Renumbered operands and a
+// different heap state must give bit-identical vertices and triangles.
+TEST(Shapes, BooleanResultIsNumberedByGeometryOnly) {
+  const SurfaceMesh a = box(Vec3(0, 0, 0), Vec3(2, 1, 1));
+  const SurfaceMesh b = cylinder(Vec3(1, 0.5, -0.5), Vec3(0, 0, 2), 0.3, 12);
+  const SurfaceMesh first = boolean_difference(a, b);
+  expect_closed_outward(first, 1, 0);
+  std::vector<std::unique_ptr<char[]>> junk;  // moves the next allocations elsewhere
+  for (int i = 0; i < 50; ++i) junk.emplace_back(new char[37 * i + 1]);
+  for (const SurfaceMesh& again :
+       {boolean_difference(renumbered(a), b), boolean_difference(a, renumbered(b)),
+        boolean_difference(renumbered(a), renumbered(b)), boolean_difference(a, b)}) {
+    EXPECT_EQ(again.vertices, first.vertices);
+    EXPECT_EQ(again.triangles, first.triangles);
+  }
 }
 
 double crank_analytic_volume(const CrankshaftParams& p) {
