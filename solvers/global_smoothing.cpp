@@ -40,14 +40,22 @@ void scatter(const EdgeDerivatives* d, int rows, double** jacobians) {
         for (int j = 0; j < 3; ++j) jacobians[slot][3 * m + j] = node_derivative(d, m, slot, j);
 }
 
+// The pure phase's corner cost. It also fails the whole evaluation when CentreGuard found a hex
+// centre with determinant <= 0, so Ceres rejects a step that would make a Verdict Jacobian <= 0
+// (a corner going flat fails on its own).
 class OddyCornerCost final : public ceres::SizedCostFunction<kOddyResiduals, 3, 3, 3, 3> {
  public:
+  explicit OddyCornerCost(const bool* centres_valid) : centres_valid_(centres_valid) {}
   bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    if (!*centres_valid_) return false;
     EdgeDerivatives d[kOddyResiduals];
     if (!oddy_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], r, jacobians ? d : nullptr)) return false;
     if (jacobians) scatter(d, kOddyResiduals, jacobians);
     return true;
   }
+
+ private:
+  const bool* centres_valid_;
 };
 
 class UntangleCornerCost final : public ceres::SizedCostFunction<kUntangleResiduals, 3, 3, 3, 3> {
@@ -103,23 +111,28 @@ class UntangleCentreCost final : public ceres::SizedCostFunction<kUntangleResidu
   const double* delta_;
 };
 
-// The pure phase's guard of the hex centre: a zero residual whose evaluation fails when the centre
-// determinant is not positive, so Ceres rejects a step that would make the Verdict Jacobian <= 0
-// (the corner residuals already reject inverted corners).
-class CentreGuardCost final : public ceres::SizedCostFunction<1, 3, 3, 3, 3, 3, 3, 3, 3> {
+// The pure phase's guard of the hex centres, checked once per evaluation point (Ceres copies the
+// point into the mesh's positions before calling this). It replaced a zero residual per hex that
+// failed on a bad centre: the same rule, without 24 zero Jacobian entries per hex in every linear
+// solve (about 9 % of the Jacobian on the crank shaft).
+class CentreGuard final : public ceres::EvaluationCallback {
  public:
-  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
-    double e[3][3];
-    centre_axes(p, e);
-    const double det = e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
-                       e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) + e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0]);
-    if (!(det > 0.0)) return false;
-    r[0] = 0.0;
-    if (jacobians)
-      for (int i = 0; i < 8; ++i)
-        if (jacobians[i]) std::fill(jacobians[i], jacobians[i] + 3, 0.0);
-    return true;
+  CentreGuard(const HexMesh& mesh, const Setup& setup) : mesh_(mesh), setup_(setup) {}
+  void PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) override {
+    if (!new_evaluation_point) return;
+    valid_ = true;
+    for (int h : setup_.hexes)
+      if (!(centre_det(mesh_, mesh_.hexes[h]) > 0.0)) {
+        valid_ = false;
+        return;
+      }
   }
+  const bool* valid() const { return &valid_; }
+
+ private:
+  const HexMesh& mesh_;
+  const Setup& setup_;
+  bool valid_ = true;
 };
 
 // Reports progress and, while untangling, stops as soon as every corner Jacobian is positive: from
@@ -140,8 +153,9 @@ class IterationWatch final : public ceres::IterationCallback {
   const Setup& setup_;
 };
 
-ceres::Problem::Options problem_options() {
+ceres::Problem::Options problem_options(ceres::EvaluationCallback* callback) {
   ceres::Problem::Options o;
+  o.evaluation_callback = callback;
   o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one shared corner cost, owned here
   o.disable_all_safety_checks = true;  // make_setup() guarantees four distinct nodes per corner
   return o;
@@ -156,21 +170,20 @@ class GlobalSolver final : public StepSolver {
                std::function<void(int)> on_iteration)
       : mesh_(mesh), setup_(setup), options_(options), progress_(std::move(on_iteration)) {
     if (options.objective == SmoothingObjective::Oddy)
-      pure_cost_ = std::make_unique<OddyCornerCost>();
+      pure_cost_ = std::make_unique<OddyCornerCost>(centre_guard_.valid());
     else
       pure_cost_ =
           std::make_unique<ceres::AutoDiffCostFunction<ConditionCornerFunctor, kConditionResiduals, 3, 3, 3, 3>>(
               new ConditionCornerFunctor{});
     untangle_cost_ = std::make_unique<UntangleCornerCost>(&delta_);
     untangle_centre_cost_ = std::make_unique<UntangleCentreCost>(&delta_);
-    centre_guard_cost_ = std::make_unique<CentreGuardCost>();
     const double fd_step = 1e-6 * setup.edge_length;
     for (int v : setup.constrained_nodes)
       penalties_.push_back(std::make_unique<PenaltyCost>(domain, mesh.constraints[v], &weight_, fd_step));
   }
 
-  int residual_blocks() const override {
-    return static_cast<int>(setup_.corners.size() + setup_.hexes.size() + setup_.constrained_nodes.size());
+  int residual_blocks() const override {  // of the pure phase's problem
+    return static_cast<int>(setup_.corners.size() + setup_.constrained_nodes.size());
   }
 
   SolveOutcome solve(double xi, double delta) override {
@@ -178,11 +191,11 @@ class GlobalSolver final : public StepSolver {
     weight_ = std::sqrt(xi) / setup_.edge_length;
     ceres::Problem* problem = nullptr;
     if (delta > 0.0) {
-      if (!untangle_) untangle_ = build(untangle_cost_.get(), untangle_centre_cost_.get());
+      if (!untangle_) untangle_ = build(untangle_cost_.get(), untangle_centre_cost_.get(), nullptr);
       problem = untangle_.get();
     } else {
       untangle_.reset();
-      if (!pure_) pure_ = build(pure_cost_.get(), centre_guard_cost_.get());
+      if (!pure_) pure_ = build(pure_cost_.get(), nullptr, &centre_guard_);
       problem = pure_.get();
     }
     ceres::Solver::Options o;
@@ -231,16 +244,19 @@ class GlobalSolver final : public StepSolver {
   }
 
  private:
-  std::unique_ptr<ceres::Problem> build(ceres::CostFunction* corner_cost, ceres::CostFunction* centre_cost) {
-    auto problem = std::make_unique<ceres::Problem>(problem_options());
+  // centre_cost: one residual block per hex (untangling); guard: the pure phase's centre check.
+  std::unique_ptr<ceres::Problem> build(ceres::CostFunction* corner_cost, ceres::CostFunction* centre_cost,
+                                        CentreGuard* guard) {
+    auto problem = std::make_unique<ceres::Problem>(problem_options(guard));
     auto block = [&](int v) { return mesh_.positions[v].data(); };
     for (const auto& c : setup_.corners)
       problem->AddResidualBlock(corner_cost, nullptr, block(c[0]), block(c[1]), block(c[2]), block(c[3]));
-    for (int id : setup_.hexes) {
-      const Hex& h = mesh_.hexes[id];
-      problem->AddResidualBlock(centre_cost, nullptr, block(h[0]), block(h[1]), block(h[2]), block(h[3]), block(h[4]),
-                                block(h[5]), block(h[6]), block(h[7]));
-    }
+    if (centre_cost)
+      for (int id : setup_.hexes) {
+        const Hex& h = mesh_.hexes[id];
+        problem->AddResidualBlock(centre_cost, nullptr, block(h[0]), block(h[1]), block(h[2]), block(h[3]),
+                                  block(h[4]), block(h[5]), block(h[6]), block(h[7]));
+      }
     for (size_t i = 0; i < setup_.constrained_nodes.size(); ++i)
       problem->AddResidualBlock(penalties_[i].get(), nullptr, block(setup_.constrained_nodes[i]));
     std::vector<double*> blocks;
@@ -259,7 +275,8 @@ class GlobalSolver final : public StepSolver {
   double delta_ = 0.0;   // read by the untangling functor
   double weight_ = 1.0;  // sqrt(xi) / L, read by the penalty blocks
   std::unique_ptr<ceres::CostFunction> pure_cost_, untangle_cost_;
-  std::unique_ptr<ceres::CostFunction> untangle_centre_cost_, centre_guard_cost_;  // one block per hex of setup.hexes
+  std::unique_ptr<ceres::CostFunction> untangle_centre_cost_;  // one block per hex of setup.hexes
+  CentreGuard centre_guard_{mesh_, setup_};  // pure_cost_ reads its flag
   std::vector<std::unique_ptr<ceres::CostFunction>> penalties_;
   // Declared after the cost functions: destroyed first.
   std::unique_ptr<ceres::Problem> untangle_, pure_;

@@ -153,7 +153,7 @@ struct SmoothingReport {
   std::string reason;  // why it stopped, in words
   int free_nodes = 0;         // nodes optimised
   int constrained_nodes = 0;  // nodes with a junction / curve / surface constraint
-  int residual_blocks = 0;    // corner blocks (+ one centre block per hex, global method; + one penalty block per constrained node)
+  int residual_blocks = 0;    // corner blocks + one penalty block per constrained node (the untangling problem adds one per hex)
   double mean_edge_length_world = 0.0;  // L
   int snapped_nodes = 0;  // nodes put exactly on their targets at the end
   // The mesh at the end (after snapping).
