@@ -10,6 +10,7 @@
 
 #include "solvers/smoothing_detail.hpp"
 #include "src/constraint_target.hpp"
+#include "src/quality.hpp"
 
 namespace hf {
 namespace {
@@ -25,32 +26,6 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, fmt, a, b, c);
   return buf;
-}
-
-bool any_hex_inverted_at(const HexMesh& mesh, const std::vector<std::vector<int>>& hexes_of, int v) {
-  for (int h : hexes_of[v])
-    if (hex_inverted(mesh, mesh.hexes[h])) return true;
-  return false;
-}
-
-// Puts each constrained node on its target unless that inverts one of its hexes; returns how many
-// moved. Sequential in node order, so each decision sees the earlier ones (deterministic).
-int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
-  std::vector<std::vector<int>> hexes_of(mesh.node_count());
-  for (int h = 0; h < mesh.hex_count(); ++h)
-    for (int v : mesh.hexes[h]) hexes_of[v].push_back(h);
-  int moved = 0;
-  for (int v : setup.constrained_nodes) {
-    const Vec3 old = mesh.positions[v];
-    const Vec3 y = constraint_target(domain, old, mesh.constraints[v]);
-    if (y == old) continue;
-    mesh.positions[v] = y;
-    if (any_hex_inverted_at(mesh, hexes_of, v))
-      mesh.positions[v] = old;
-    else
-      ++moved;
-  }
-  return moved;
 }
 
 // The nodes within `layers` hex layers of an inverted hex that `full` frees, and the constrained
@@ -113,6 +88,38 @@ std::string objective_name(const SmoothingOptions& o) {
 }
 
 }  // namespace
+
+namespace smoothing_detail {
+
+int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
+  std::vector<std::vector<int>> hexes_of(mesh.node_count());
+  for (int h = 0; h < mesh.hex_count(); ++h)
+    for (int v : mesh.hexes[h]) hexes_of[v].push_back(h);
+  // min scaled Jacobian of v's hexes, -inf if one is inverted (a corner or the centre)
+  auto worst_at = [&](int v) {
+    double worst = std::numeric_limits<double>::infinity();
+    for (int h : hexes_of[v]) {
+      if (hex_inverted(mesh, mesh.hexes[h])) return -std::numeric_limits<double>::infinity();
+      worst = std::min(worst, hex_scaled_jacobian(hex_corners(mesh, h)));
+    }
+    return worst;
+  };
+  int moved = 0;
+  for (int v : setup.constrained_nodes) {
+    const Vec3 old = mesh.positions[v];
+    const Vec3 y = constraint_target(domain, old, mesh.constraints[v]);
+    if (y == old) continue;
+    const double before = worst_at(v);
+    mesh.positions[v] = y;
+    if (worst_at(v) < kSnapKeptQuality * before)
+      mesh.positions[v] = old;
+    else
+      ++moved;
+  }
+  return moved;
+}
+
+}  // namespace smoothing_detail
 
 SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
                             const ProgressFn& progress) {

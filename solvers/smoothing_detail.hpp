@@ -84,6 +84,15 @@ std::unique_ptr<StepSolver> make_local_solver(HexMesh& mesh, const Domain& domai
 std::unique_ptr<StepSolver> make_laplacian_solver(HexMesh& mesh, const Domain& domain, const Setup& setup,
                                                   const SmoothingOptions& options);
 
+// After convergence: puts each constrained node exactly on its target unless that inverts one of
+// its hexes or lowers their smallest scaled Jacobian below kSnapKeptQuality of what it was;
+// returns how many moved. Sequential in node order, so each decision sees the earlier ones.
+// Why the quality rule: a corner whose four nodes all belong to one plane patch is flat once they
+// are exactly on it. The penalty keeps such a corner a tolerance off the plane (scaled Jacobian
+// ~0.01-0.05); snapping made it 1e-15 (crank shaft at 84 cells with other penalty schedules).
+inline constexpr double kSnapKeptQuality = 0.9;
+int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup);
+
 // Runs body(i) for i in [begin, end) on up to `threads` threads in fixed contiguous chunks.
 void parallel_for(int begin, int end, int threads, const std::function<void(int)>& body);
 

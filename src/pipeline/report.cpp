@@ -96,6 +96,11 @@ json smoothing_json(const SmoothingReport& s) {
           {"initial_inverted_hexes", s.initial_inverted_hexes},
           {"inverted_hexes", s.inverted_hexes},
           {"seconds", s.time_seconds},
+          {"local_untangle",
+           {{"free_nodes", s.local_untangle_free_nodes},
+            {"rounds", s.local_untangle_rounds},
+            {"iterations", s.local_untangle_iterations},
+            {"seconds", s.local_untangle_seconds}}},
           {"steps", steps}};
 }
 

@@ -383,3 +383,30 @@ TEST(SmoothingInput, UnknownConstraintIdIsAnInputError) {
   c.hexes[0][1] = c.hexes[0][0];  // collapsed hex
   EXPECT_THROW(smooth_mesh(c, box, SmoothingOptions{}), InputError);
 }
+
+TEST(Smoothing, SnappingNeverCostsMuchQuality) {
+  // One unit cube; only its top corner (1,1,1) is constrained, to the top face of a box whose top
+  // is at z = top. Putting that node on the face tilts the hex: at top = 0.4 its scaled Jacobian
+  // would drop from 1 to about 0.4 without inverting it (the old rule took that), at top = 0.999
+  // it barely changes.
+  for (const double top : {0.4, 0.999}) {
+    HexMesh m = test::smoothing_block(1, 1, 1);
+    const test::SmoothingBoxDomain box({0, 0, 0}, {1, 1, top});
+    const int v = node_at(m, {1, 1, 1});
+    ASSERT_GE(v, 0);
+    m.constraints.assign(m.node_count(), NodeConstraint{});
+    m.constraints[v] = {NodeRole::Surface, 5};  // the box's z = top face
+    const smoothing_detail::Setup setup = smoothing_detail::make_setup(m, box, SmoothingOptions{});
+    const int moved = smoothing_detail::snap_to_targets(m, box, setup);
+    const double sj = hex_scaled_jacobian(hex_corners(m, 0));
+    if (top < 0.5) {
+      EXPECT_EQ(moved, 0);
+      EXPECT_EQ(m.positions[v], Vec3(1, 1, 1));
+      EXPECT_DOUBLE_EQ(sj, 1.0);
+    } else {
+      EXPECT_EQ(moved, 1);
+      EXPECT_EQ(m.positions[v], Vec3(1, 1, top));
+      EXPECT_GE(sj, smoothing_detail::kSnapKeptQuality);
+    }
+  }
+}
