@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   if (!fixed_cells.empty()) {
     for (long c : fixed_cells) plan.emplace_back(0, static_cast<int>(c));
   } else {
-    double c_[2] = {16, 28}, h_[2] = {0, 0};
+    double c_[2] = {32, 56}, h_[2] = {0, 0};  // 16 and 28 undershot 100k by a quarter (76k)
     for (int k = 0; k < 2; ++k) {
       hf::PipelineOptions o = base_options(threads, preset);
       o.grid.cells_along_longest = static_cast<int>(c_[k]);

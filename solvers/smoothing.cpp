@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "solvers/smoothing_detail.hpp"
+#include "src/common/errors.hpp"
 #include "src/constraint_target.hpp"
 #include "src/quality.hpp"
 
@@ -123,10 +124,18 @@ int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
 
 SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
                             const ProgressFn& progress) {
+  return smooth_mesh(mesh, domain, options, progress, {});
+}
+
+SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                            const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
   validate(options);
+  if (!keep_fixed.empty() && keep_fixed.size() != mesh.positions.size())
+    throw InvariantError("smoothing: keep_fixed has " + std::to_string(keep_fixed.size()) + " entries for " +
+                         std::to_string(mesh.positions.size()) + " nodes");
   const auto t_start = Clock::now();
   SmoothingReport report;
-  Setup setup = make_setup(mesh, domain, options);
+  Setup setup = make_setup(mesh, domain, options, keep_fixed);
   report.free_nodes = static_cast<int>(setup.free_nodes.size());
   report.constrained_nodes = static_cast<int>(setup.constrained_nodes.size());
   report.mean_edge_length_world = setup.edge_length;

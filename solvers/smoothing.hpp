@@ -21,6 +21,7 @@
 // Laplacian-plus-projection baseline. Every method is deterministic, whatever num_threads. The
 // local and Laplacian methods query the Domain from several threads when num_threads > 1 (its const
 // queries must be thread-safe). Ceres stays inside solvers/*.cpp.
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -177,5 +178,12 @@ struct SmoothingReport {
 // does not have, a node id out of range).
 SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
                             const ProgressFn& progress = {});
+
+// The same, with the nodes where keep_fixed[v] != 0 held in place (neither optimised nor counted as
+// constrained): a local re-smoothing around a few bad hexes costs what the region costs, not the
+// whole mesh. keep_fixed has one entry per node. Nodes of hexes that stay tangled may still be
+// freed (untangle_grow_layers).
+SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                            const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed);
 
 }  // namespace hf

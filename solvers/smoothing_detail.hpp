@@ -26,7 +26,9 @@ struct Setup {
 };
 
 // Throws InputError on an unknown constraint id.
-Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options);
+// keep_fixed: empty, or one flag per node; flagged nodes are neither free nor constrained.
+Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                 const std::vector<std::uint8_t>& keep_fixed = {});
 
 // Rebuilds free_nodes and corners from is_free.
 void collect_free(const HexMesh& mesh, Setup& setup);

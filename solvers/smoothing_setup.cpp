@@ -75,7 +75,8 @@ bool hex_inverted(const HexMesh& mesh, const Hex& h) {
   return centre_det(mesh, h) <= 0.0;
 }
 
-Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options) {
+Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                 const std::vector<std::uint8_t>& keep_fixed) {
   check_input(mesh, domain);
   Setup s;
   const int n = mesh.node_count();
@@ -144,6 +145,13 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
     }
   }
   for (int v : s.constrained_nodes) s.is_free[v] = 1;
+  if (!keep_fixed.empty()) {
+    for (int v = 0; v < n; ++v)
+      if (keep_fixed[v]) s.is_free[v] = 0;
+    s.constrained_nodes.erase(std::remove_if(s.constrained_nodes.begin(), s.constrained_nodes.end(),
+                                             [&](int v) { return keep_fixed[v] != 0; }),
+                              s.constrained_nodes.end());
+  }
   collect_free(mesh, s);
   return s;
 }

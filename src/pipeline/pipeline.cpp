@@ -131,17 +131,27 @@ RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const Pipeline
   // sets, the report) and takes the positions.
   HexMesh relaxed = mesh;
   std::vector<char> released(mesh.node_count(), 0);
+  auto grow = [&](std::vector<char>& set, int rings) {
+    for (int ring = 0; ring < rings; ++ring) {
+      std::vector<char> grown = set;
+      for (int v = 0; v < mesh.node_count(); ++v)
+        if (set[v])
+          for (int h : hexes_of[v])
+            for (int w : mesh.hexes[h]) grown[w] = 1;
+      set.swap(grown);
+    }
+  };
   while (!bad.empty() && rep.rounds < options.rescue_rounds) {
     std::vector<char> near(mesh.node_count(), 0);
     for (int h : bad)
       for (int v : mesh.hexes[h]) near[v] = 1;
-    for (int ring = 0; ring < options.rescue_rings * (rep.rounds + 1); ++ring) {  // wider each round
-      std::vector<char> grown = near;
-      for (int v = 0; v < mesh.node_count(); ++v)
-        if (near[v])
-          for (int h : hexes_of[v])
-            for (int w : mesh.hexes[h]) grown[w] = 1;
-      near.swap(grown);
+    grow(near, options.rescue_rings * (rep.rounds + 1));  // wider each round
+    std::vector<std::uint8_t> keep_fixed;
+    if (options.rescue_smooth_rings >= 0) {
+      std::vector<char> movable = near;
+      grow(movable, options.rescue_smooth_rings);
+      keep_fixed.resize(mesh.node_count());
+      for (int v = 0; v < mesh.node_count(); ++v) keep_fixed[v] = movable[v] ? 0 : 1;
     }
     for (int v = 0; v < mesh.node_count(); ++v)
       if (near[v] && mesh.constraints[v].role != NodeRole::Interior) {
@@ -152,7 +162,7 @@ RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const Pipeline
     ++rep.rounds;
     report_progress(progress, "rescue", 0.0, std::to_string(bad.size()) + " inverted hexes");
     relaxed.positions = mesh.positions;
-    smooth_mesh(relaxed, domain, options.smoothing, progress);
+    smooth_mesh(relaxed, domain, options.smoothing, progress, keep_fixed);
     std::vector<int> now = inverted_hexes(relaxed);
     if (now.size() < bad.size()) {  // never worse
       mesh.positions = relaxed.positions;

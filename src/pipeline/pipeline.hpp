@@ -63,6 +63,10 @@ struct PipelineOptions {
   // them on the surface, any patch, untangled neither cgal_part nor cgal_spool.)
   int rescue_rounds = 2;
   int rescue_rings = 1;
+  // The rescue re-smooths only the nodes within this many node rings of the released ones; the
+  // rest stay where the first smoothing left them (each round used to re-smooth the whole mesh:
+  // 55-73 % of the time on the models that needed it). Negative: the whole mesh.
+  int rescue_smooth_rings = 4;
   // On a TopologyError (a wall or a feature thinner than the cells), retry at the cell size the
   // error suggests, at most this many times (0: stop with the error, the default: a finer grid can
   // mean many more hexes, so the user chooses).

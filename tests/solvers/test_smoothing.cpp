@@ -410,3 +410,23 @@ TEST(Smoothing, SnappingNeverCostsMuchQuality) {
     }
   }
 }
+
+TEST(Smoothing, KeptNodesStayWhereTheyAre) {
+  // Two displaced interior nodes of a 4x3x3 block: the one that is kept fixed stays displaced,
+  // the free one goes back to its cube position.
+  HexMesh m = test::smoothing_block(4, 3, 3);
+  const test::SmoothingBoxDomain box({0, 0, 0}, {4, 3, 3});
+  const int kept = node_at(m, {1, 1, 1}), free_node = node_at(m, {3, 2, 2});
+  ASSERT_GE(kept, 0);
+  ASSERT_GE(free_node, 0);
+  const Vec3 kept_at = m.positions[kept] + Vec3(0.2, -0.1, 0.15);
+  m.positions[kept] = kept_at;
+  m.positions[free_node] += Vec3(-0.2, 0.2, 0.1);
+  std::vector<std::uint8_t> keep_fixed(m.node_count(), 0);
+  keep_fixed[kept] = 1;
+  const SmoothingReport r = smooth_mesh(m, box, SmoothingOptions{}, {}, keep_fixed);
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_EQ(m.positions[kept], kept_at);
+  EXPECT_LT((m.positions[free_node] - Vec3(3, 2, 2)).norm(), 0.05);
+  EXPECT_THROW(smooth_mesh(m, box, SmoothingOptions{}, {}, std::vector<std::uint8_t>(3, 0)), InvariantError);
+}
