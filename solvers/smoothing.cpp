@@ -262,10 +262,19 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
                              options.tolerance_relative, s);
       break;
     }
+    // A tangle that a whole step of untangling did not shrink will not shrink in the next steps
+    // either (xi stays, eps only shrinks): stop and say so, rather than repeating the schedule (on
+    // the models that end inverted this was most of the time). The caller may release constraints.
+    if (last.inverted_hexes > 0 && s > 0 && last.inverted_hexes >= report.steps[s - 1].inverted_hexes &&
+        options.method != SmoothingMethod::Laplacian) {
+      report.reason = "untangling stalled: " + std::to_string(last.inverted_hexes) + " inverted hexes after penalty step " +
+                      std::to_string(s) + ", as many as after the step before";
+      break;
+    }
     // A stiffer penalty would pin a tangled boundary in place: xi grows only once the mesh is valid.
     if (last.inverted_hexes == 0 || options.method == SmoothingMethod::Laplacian) xi *= options.penalty_growth;
   }
-  if (!report.converged) {
+  if (!report.converged && report.reason.empty()) {
     report.reason = format("penalty schedule exhausted: max violation %.3g L (tolerance %.3g L)",
                            last.max_violation_relative, options.tolerance_relative) +
                     ", " + std::to_string(last.inverted_hexes) + " inverted hexes";

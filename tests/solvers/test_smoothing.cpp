@@ -430,3 +430,25 @@ TEST(Smoothing, KeptNodesStayWhereTheyAre) {
   EXPECT_LT((m.positions[free_node] - Vec3(3, 2, 2)).norm(), 0.05);
   EXPECT_THROW(smooth_mesh(m, box, SmoothingOptions{}, {}, std::vector<std::uint8_t>(3, 0)), InvariantError);
 }
+
+TEST(Smoothing, AStalledUntanglingStopsEarlyAndSaysSo) {
+  // One hex whose corner at node 0 is inverted by nodes that are all kept fixed: no step can
+  // untangle it. The schedule must stop after the second step that leaves it inverted, not run
+  // all penalty_steps.
+  HexMesh m = test::smoothing_block(1, 1, 1);
+  const test::SmoothingBoxDomain box({-5, -5, -5}, {5, 5, 5});  // no node is constrained to it
+  const int n1 = node_at(m, {1, 0, 0}), n6 = node_at(m, {1, 1, 1});
+  ASSERT_GE(n1, 0);
+  ASSERT_GE(n6, 0);
+  m.positions[n1] = Vec3(-0.5, 0, 0);  // edge 0-1 reversed: corner 0 inverted
+  std::vector<std::uint8_t> keep_fixed(m.node_count(), 1);
+  keep_fixed[n6] = 0;
+  SmoothingOptions o;
+  o.untangle_grow_layers = 0;  // the kept nodes stay kept
+  ASSERT_GT(o.penalty_steps, 2);
+  const SmoothingReport r = smooth_mesh(m, box, o, {}, keep_fixed);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.inverted_hexes, 1);
+  EXPECT_EQ(r.steps.size(), 2u);
+  EXPECT_NE(r.reason.find("untangling stalled"), std::string::npos) << r.reason;
+}
