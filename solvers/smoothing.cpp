@@ -20,6 +20,7 @@ using namespace smoothing_detail;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kMinUntangleEpsilon = 1e-6;  // floor of the shrinking untangling eps (in L^3)
+constexpr int kStalledStepsAllowed = 2;       // penalty steps in a row that leave a tangle no smaller
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -193,6 +194,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   }
 
   Measures last = initial;
+  int fewest_inverted = initial.inverted_hexes, stalled_steps = 0;
   double xi = options.penalty_xi0;
   UntangleEpsilon eps(options);  // over the whole run (continuation)
   for (int s = 0; s < options.penalty_steps; ++s) {
@@ -262,14 +264,19 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
                              options.tolerance_relative, s);
       break;
     }
-    // A tangle that a whole step of untangling did not shrink will not shrink in the next steps
-    // either (xi stays, eps only shrinks): stop and say so, rather than repeating the schedule (on
-    // the models that end inverted this was most of the time). The caller may release constraints.
-    if (last.inverted_hexes > 0 && s > 0 && last.inverted_hexes >= report.steps[s - 1].inverted_hexes &&
-        options.method != SmoothingMethod::Laplacian) {
-      report.reason = "untangling stalled: " + std::to_string(last.inverted_hexes) + " inverted hexes after penalty step " +
-                      std::to_string(s) + ", as many as after the step before";
-      break;
+    // A tangle that two whole steps of untangling did not shrink below its best will not shrink in
+    // the next ones either: stop and say so, rather than repeating the schedule (on the models that
+    // end inverted this was most of the time); the caller may release constraints. Two, not one:
+    // tetg_gear went 808, 716, 823, then 68, 46, ..., 38.
+    if (last.inverted_hexes > 0 && options.method != SmoothingMethod::Laplacian) {
+      stalled_steps = last.inverted_hexes < fewest_inverted ? 0 : stalled_steps + 1;
+      fewest_inverted = std::min(fewest_inverted, last.inverted_hexes);
+      if (stalled_steps >= kStalledStepsAllowed) {
+        report.reason = "untangling stalled: " + std::to_string(last.inverted_hexes) +
+                        " inverted hexes after penalty step " + std::to_string(s) + ", no fewer than " +
+                        std::to_string(fewest_inverted) + " after an earlier step";
+        break;
+      }
     }
     // A stiffer penalty would pin a tangled boundary in place: xi grows only once the mesh is valid.
     if (last.inverted_hexes == 0 || options.method == SmoothingMethod::Laplacian) xi *= options.penalty_growth;

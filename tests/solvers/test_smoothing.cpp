@@ -433,8 +433,8 @@ TEST(Smoothing, KeptNodesStayWhereTheyAre) {
 
 TEST(Smoothing, AStalledUntanglingStopsEarlyAndSaysSo) {
   // One hex whose corner at node 0 is inverted by nodes that are all kept fixed: no step can
-  // untangle it. The schedule must stop after the second step that leaves it inverted, not run
-  // all penalty_steps.
+  // untangle it. The schedule must stop after two steps that leave it no smaller than at the
+  // start, not run all penalty_steps.
   HexMesh m = test::smoothing_block(1, 1, 1);
   const test::SmoothingBoxDomain box({-5, -5, -5}, {5, 5, 5});  // no node is constrained to it
   const int n1 = node_at(m, {1, 0, 0}), n6 = node_at(m, {1, 1, 1});
@@ -445,10 +445,10 @@ TEST(Smoothing, AStalledUntanglingStopsEarlyAndSaysSo) {
   keep_fixed[n6] = 0;
   SmoothingOptions o;
   o.untangle_grow_layers = 0;  // the kept nodes stay kept
-  ASSERT_GT(o.penalty_steps, 2);
+  ASSERT_GT(o.penalty_steps, 3);
   const SmoothingReport r = smooth_mesh(m, box, o, {}, keep_fixed);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.inverted_hexes, 1);
-  EXPECT_EQ(r.steps.size(), 2u);
+  EXPECT_EQ(r.steps.size(), 2u);  // steps 0 and 1 both leave the 1 inverted hex it started with
   EXPECT_NE(r.reason.find("untangling stalled"), std::string::npos) << r.reason;
 }
