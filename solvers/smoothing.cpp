@@ -9,7 +9,9 @@
 #include <limits>
 
 #include "solvers/smoothing_detail.hpp"
+#include "src/common/errors.hpp"
 #include "src/constraint_target.hpp"
+#include "src/quality.hpp"
 
 namespace hf {
 namespace {
@@ -18,6 +20,7 @@ using namespace smoothing_detail;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kMinUntangleEpsilon = 1e-6;  // floor of the shrinking untangling eps (in L^3)
+constexpr int kStalledStepsAllowed = 2;       // penalty steps in a row that leave a tangle no smaller
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -25,32 +28,6 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, fmt, a, b, c);
   return buf;
-}
-
-bool any_hex_inverted_at(const HexMesh& mesh, const std::vector<std::vector<int>>& hexes_of, int v) {
-  for (int h : hexes_of[v])
-    if (hex_inverted(mesh, mesh.hexes[h])) return true;
-  return false;
-}
-
-// Puts each constrained node on its target unless that inverts one of its hexes; returns how many
-// moved. Sequential in node order, so each decision sees the earlier ones (deterministic).
-int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
-  std::vector<std::vector<int>> hexes_of(mesh.node_count());
-  for (int h = 0; h < mesh.hex_count(); ++h)
-    for (int v : mesh.hexes[h]) hexes_of[v].push_back(h);
-  int moved = 0;
-  for (int v : setup.constrained_nodes) {
-    const Vec3 old = mesh.positions[v];
-    const Vec3 y = constraint_target(domain, old, mesh.constraints[v]);
-    if (y == old) continue;
-    mesh.positions[v] = y;
-    if (any_hex_inverted_at(mesh, hexes_of, v))
-      mesh.positions[v] = old;
-    else
-      ++moved;
-  }
-  return moved;
 }
 
 // The nodes within `layers` hex layers of an inverted hex that `full` frees, and the constrained
@@ -114,12 +91,52 @@ std::string objective_name(const SmoothingOptions& o) {
 
 }  // namespace
 
+namespace smoothing_detail {
+
+int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
+  std::vector<std::vector<int>> hexes_of(mesh.node_count());
+  for (int h = 0; h < mesh.hex_count(); ++h)
+    for (int v : mesh.hexes[h]) hexes_of[v].push_back(h);
+  // min scaled Jacobian of v's hexes, -inf if one is inverted (a corner or the centre)
+  auto worst_at = [&](int v) {
+    double worst = std::numeric_limits<double>::infinity();
+    for (int h : hexes_of[v]) {
+      if (hex_inverted(mesh, mesh.hexes[h])) return -std::numeric_limits<double>::infinity();
+      worst = std::min(worst, hex_scaled_jacobian(hex_corners(mesh, h)));
+    }
+    return worst;
+  };
+  int moved = 0;
+  for (int v : setup.constrained_nodes) {
+    const Vec3 old = mesh.positions[v];
+    const Vec3 y = constraint_target(domain, old, mesh.constraints[v]);
+    if (y == old) continue;
+    const double before = worst_at(v);
+    mesh.positions[v] = y;
+    if (worst_at(v) < kSnapKeptQuality * before)
+      mesh.positions[v] = old;
+    else
+      ++moved;
+  }
+  return moved;
+}
+
+}  // namespace smoothing_detail
+
 SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
                             const ProgressFn& progress) {
+  return smooth_mesh(mesh, domain, options, progress, {});
+}
+
+SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                            const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
   validate(options);
+  if (!keep_fixed.empty() && keep_fixed.size() != mesh.positions.size())
+    throw InvariantError("smoothing: keep_fixed has " + std::to_string(keep_fixed.size()) + " entries for " +
+                         std::to_string(mesh.positions.size()) + " nodes");
   const auto t_start = Clock::now();
   SmoothingReport report;
-  Setup setup = make_setup(mesh, domain, options);
+  Setup setup = make_setup(mesh, domain, options, keep_fixed);
   report.free_nodes = static_cast<int>(setup.free_nodes.size());
   report.constrained_nodes = static_cast<int>(setup.constrained_nodes.size());
   report.mean_edge_length_world = setup.edge_length;
@@ -177,6 +194,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   }
 
   Measures last = initial;
+  int fewest_inverted = initial.inverted_hexes, stalled_steps = 0;
   double xi = options.penalty_xi0;
   UntangleEpsilon eps(options);  // over the whole run (continuation)
   for (int s = 0; s < options.penalty_steps; ++s) {
@@ -246,10 +264,24 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
                              options.tolerance_relative, s);
       break;
     }
+    // A tangle that two whole steps of untangling did not shrink below its best will not shrink in
+    // the next ones either: stop and say so, rather than repeating the schedule (on the models that
+    // end inverted this was most of the time); the caller may release constraints. Two, not one:
+    // tetg_gear went 808, 716, 823, then 68, 46, ..., 38.
+    if (last.inverted_hexes > 0 && options.method != SmoothingMethod::Laplacian) {
+      stalled_steps = last.inverted_hexes < fewest_inverted ? 0 : stalled_steps + 1;
+      fewest_inverted = std::min(fewest_inverted, last.inverted_hexes);
+      if (stalled_steps >= kStalledStepsAllowed) {
+        report.reason = "untangling stalled: " + std::to_string(last.inverted_hexes) +
+                        " inverted hexes after penalty step " + std::to_string(s) + ", no fewer than " +
+                        std::to_string(fewest_inverted) + " after an earlier step";
+        break;
+      }
+    }
     // A stiffer penalty would pin a tangled boundary in place: xi grows only once the mesh is valid.
     if (last.inverted_hexes == 0 || options.method == SmoothingMethod::Laplacian) xi *= options.penalty_growth;
   }
-  if (!report.converged) {
+  if (!report.converged && report.reason.empty()) {
     report.reason = format("penalty schedule exhausted: max violation %.3g L (tolerance %.3g L)",
                            last.max_violation_relative, options.tolerance_relative) +
                     ", " + std::to_string(last.inverted_hexes) + " inverted hexes";

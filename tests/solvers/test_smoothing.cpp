@@ -383,3 +383,72 @@ TEST(SmoothingInput, UnknownConstraintIdIsAnInputError) {
   c.hexes[0][1] = c.hexes[0][0];  // collapsed hex
   EXPECT_THROW(smooth_mesh(c, box, SmoothingOptions{}), InputError);
 }
+
+TEST(Smoothing, SnappingNeverCostsMuchQuality) {
+  // One unit cube; only its top corner (1,1,1) is constrained, to the top face of a box whose top
+  // is at z = top. Putting that node on the face tilts the hex: at top = 0.4 its scaled Jacobian
+  // would drop from 1 to about 0.4 without inverting it (the old rule took that), at top = 0.999
+  // it barely changes.
+  for (const double top : {0.4, 0.999}) {
+    HexMesh m = test::smoothing_block(1, 1, 1);
+    const test::SmoothingBoxDomain box({0, 0, 0}, {1, 1, top});
+    const int v = node_at(m, {1, 1, 1});
+    ASSERT_GE(v, 0);
+    m.constraints.assign(m.node_count(), NodeConstraint{});
+    m.constraints[v] = {NodeRole::Surface, 5};  // the box's z = top face
+    const smoothing_detail::Setup setup = smoothing_detail::make_setup(m, box, SmoothingOptions{});
+    const int moved = smoothing_detail::snap_to_targets(m, box, setup);
+    const double sj = hex_scaled_jacobian(hex_corners(m, 0));
+    if (top < 0.5) {
+      EXPECT_EQ(moved, 0);
+      EXPECT_EQ(m.positions[v], Vec3(1, 1, 1));
+      EXPECT_DOUBLE_EQ(sj, 1.0);
+    } else {
+      EXPECT_EQ(moved, 1);
+      EXPECT_EQ(m.positions[v], Vec3(1, 1, top));
+      EXPECT_GE(sj, smoothing_detail::kSnapKeptQuality);
+    }
+  }
+}
+
+TEST(Smoothing, KeptNodesStayWhereTheyAre) {
+  // Two displaced interior nodes of a 4x3x3 block: the one that is kept fixed stays displaced,
+  // the free one goes back to its cube position.
+  HexMesh m = test::smoothing_block(4, 3, 3);
+  const test::SmoothingBoxDomain box({0, 0, 0}, {4, 3, 3});
+  const int kept = node_at(m, {1, 1, 1}), free_node = node_at(m, {3, 2, 2});
+  ASSERT_GE(kept, 0);
+  ASSERT_GE(free_node, 0);
+  const Vec3 kept_at = m.positions[kept] + Vec3(0.2, -0.1, 0.15);
+  m.positions[kept] = kept_at;
+  m.positions[free_node] += Vec3(-0.2, 0.2, 0.1);
+  std::vector<std::uint8_t> keep_fixed(m.node_count(), 0);
+  keep_fixed[kept] = 1;
+  const SmoothingReport r = smooth_mesh(m, box, SmoothingOptions{}, {}, keep_fixed);
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_EQ(m.positions[kept], kept_at);
+  EXPECT_LT((m.positions[free_node] - Vec3(3, 2, 2)).norm(), 0.05);
+  EXPECT_THROW(smooth_mesh(m, box, SmoothingOptions{}, {}, std::vector<std::uint8_t>(3, 0)), InvariantError);
+}
+
+TEST(Smoothing, AStalledUntanglingStopsEarlyAndSaysSo) {
+  // One hex whose corner at node 0 is inverted by nodes that are all kept fixed: no step can
+  // untangle it. The schedule must stop after two steps that leave it no smaller than at the
+  // start, not run all penalty_steps.
+  HexMesh m = test::smoothing_block(1, 1, 1);
+  const test::SmoothingBoxDomain box({-5, -5, -5}, {5, 5, 5});  // no node is constrained to it
+  const int n1 = node_at(m, {1, 0, 0}), n6 = node_at(m, {1, 1, 1});
+  ASSERT_GE(n1, 0);
+  ASSERT_GE(n6, 0);
+  m.positions[n1] = Vec3(-0.5, 0, 0);  // edge 0-1 reversed: corner 0 inverted
+  std::vector<std::uint8_t> keep_fixed(m.node_count(), 1);
+  keep_fixed[n6] = 0;
+  SmoothingOptions o;
+  o.untangle_grow_layers = 0;  // the kept nodes stay kept
+  ASSERT_GT(o.penalty_steps, 3);
+  const SmoothingReport r = smooth_mesh(m, box, o, {}, keep_fixed);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.inverted_hexes, 1);
+  EXPECT_EQ(r.steps.size(), 2u);  // steps 0 and 1 both leave the 1 inverted hex it started with
+  EXPECT_NE(r.reason.find("untangling stalled"), std::string::npos) << r.reason;
+}
