@@ -40,21 +40,32 @@ void scatter(const EdgeDerivatives* d, int rows, double** jacobians) {
         for (int j = 0; j < 3; ++j) jacobians[slot][3 * m + j] = node_derivative(d, m, slot, j);
 }
 
-// The pure phase's corner cost. It also fails the whole evaluation when CentreGuard found a hex
-// centre with determinant <= 0, so Ceres rejects a step that would make a Verdict Jacobian <= 0
-// (a corner going flat fails on its own).
 class OddyCornerCost final : public ceres::SizedCostFunction<kOddyResiduals, 3, 3, 3, 3> {
  public:
-  explicit OddyCornerCost(const bool* centres_valid) : centres_valid_(centres_valid) {}
   bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
-    if (!*centres_valid_) return false;
     EdgeDerivatives d[kOddyResiduals];
     if (!oddy_corner_residual_and_derivatives(p[0], p[1], p[2], p[3], r, jacobians ? d : nullptr)) return false;
     if (jacobians) scatter(d, kOddyResiduals, jacobians);
     return true;
   }
+};
+
+// The pure phase's corner cost (either objective), failing the whole evaluation when CentreGuard
+// found a hex centre with determinant <= 0, so Ceres rejects a step that would make a Verdict
+// Jacobian <= 0 (a corner going flat fails on its own).
+class CentreGuardedCost final : public ceres::CostFunction {
+ public:
+  CentreGuardedCost(std::unique_ptr<ceres::CostFunction> inner, const bool* centres_valid)
+      : inner_(std::move(inner)), centres_valid_(centres_valid) {
+    set_num_residuals(inner_->num_residuals());
+    *mutable_parameter_block_sizes() = inner_->parameter_block_sizes();
+  }
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    return *centres_valid_ && inner_->Evaluate(p, r, jacobians);
+  }
 
  private:
+  std::unique_ptr<ceres::CostFunction> inner_;
   const bool* centres_valid_;
 };
 
@@ -169,12 +180,13 @@ class GlobalSolver final : public StepSolver {
   GlobalSolver(HexMesh& mesh, const Domain& domain, const Setup& setup, const SmoothingOptions& options,
                std::function<void(int)> on_iteration)
       : mesh_(mesh), setup_(setup), options_(options), progress_(std::move(on_iteration)) {
+    std::unique_ptr<ceres::CostFunction> metric;
     if (options.objective == SmoothingObjective::Oddy)
-      pure_cost_ = std::make_unique<OddyCornerCost>(centre_guard_.valid());
+      metric = std::make_unique<OddyCornerCost>();
     else
-      pure_cost_ =
-          std::make_unique<ceres::AutoDiffCostFunction<ConditionCornerFunctor, kConditionResiduals, 3, 3, 3, 3>>(
-              new ConditionCornerFunctor{});
+      metric = std::make_unique<ceres::AutoDiffCostFunction<ConditionCornerFunctor, kConditionResiduals, 3, 3, 3, 3>>(
+          new ConditionCornerFunctor{});
+    pure_cost_ = std::make_unique<CentreGuardedCost>(std::move(metric), centre_guard_.valid());
     untangle_cost_ = std::make_unique<UntangleCornerCost>(&delta_);
     untangle_centre_cost_ = std::make_unique<UntangleCentreCost>(&delta_);
     const double fd_step = 1e-6 * setup.edge_length;
