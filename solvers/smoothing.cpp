@@ -85,6 +85,20 @@ int inverted_hexes_in(const HexMesh& mesh, const Setup& setup) {
   return n;
 }
 
+// One regularised minimisation (the solver moves mesh) with Escobar's delta for the smallest
+// corner determinant now (relative to L^3), eps from the schedule, which then learns whether the
+// round helped. Escobar: the regularised optimum itself is untangled when eps is small (h(det) ~
+// det for det >> delta).
+SolveOutcome untangle_round(StepSolver& solver, const HexMesh& mesh, const Setup& setup, UntangleEpsilon& eps,
+                            double xi, double smallest) {
+  const double l3 = setup.edge_length * setup.edge_length * setup.edge_length;
+  const int before = inverted_hexes_in(mesh, setup);
+  const double e = eps.value();
+  SolveOutcome out = solver.solve(xi, l3 * std::sqrt(e * (e - smallest)));
+  eps.after_round(before, inverted_hexes_in(mesh, setup));
+  return out;
+}
+
 std::string objective_name(const SmoothingOptions& o) {
   return o.objective == SmoothingObjective::Oddy ? "oddy" : "condition";
 }
@@ -169,7 +183,6 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   };
   build_solver();
   int grow_budget = options.untangle_grow_layers;
-  const double l3 = setup.edge_length * setup.edge_length * setup.edge_length;
 
   // Scattered tangles first on their own small problem (global method): an LM iteration over
   // every free node costs the same whether one hex or a thousand are inverted.
@@ -183,12 +196,9 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
     for (int round = 0; round < options.untangle_max_rounds; ++round) {
       const double smallest = min_corner_det_relative(mesh, local);
       if (smallest > 0.0) break;
-      const int before = inverted_hexes_in(mesh, local);
-      const double e = eps.value();
       report.local_untangle_iterations +=
-          local_solver->solve(options.untangle_penalty_xi, l3 * std::sqrt(e * (e - smallest))).iterations;
+          untangle_round(*local_solver, mesh, local, eps, options.untangle_penalty_xi, smallest).iterations;
       ++report.local_untangle_rounds;
-      eps.after_round(before, inverted_hexes_in(mesh, local));
     }
     report.local_untangle_seconds = seconds_since(t_local);
   }
@@ -217,13 +227,8 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
       for (; r.untangle_rounds < options.untangle_max_rounds; ++r.untangle_rounds) {
         const double smallest = min_corner_det_relative(mesh, setup);
         if (smallest > 0.0) break;
-        // Escobar's delta: the regularised optimum itself is untangled when eps is small (h(det) ~
-        // det for det >> delta); UntangleEpsilon says when to take a large one.
-        const int before = inverted_hexes_in(mesh, setup);
-        const double e = eps.value();
         r.untangle_xi = options.untangle_penalty_xi;
-        add(solver->solve(r.untangle_xi, l3 * std::sqrt(e * (e - smallest))));
-        eps.after_round(before, inverted_hexes_in(mesh, setup));
+        add(untangle_round(*solver, mesh, setup, eps, r.untangle_xi, smallest));
         if (min_corner_det_relative(mesh, setup) > 0.0) continue;
         if (++failed_in_a_row >= 2 && grow_budget > 0 && free_around_inverted(mesh, setup) > 0) {
           --grow_budget;
