@@ -9,7 +9,7 @@
 //
 //   bench_models_sweep [--csv out.csv] [--time-limit 300] [--threads 1] [--cells-along N] [--models DIR]
 //                      [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N]
-//                      [--rescue-rounds N] [--write DIR] [filter...]
+//                      [--rescue-rounds N] [--write DIR] [--option NAME=VALUE]... [filter...]
 //
 // filter: substrings of file names; a model runs if it matches any (all run when none is given).
 // --threads: passed to PipelineOptions::threads (default 1: the bench machine is shared).
@@ -19,6 +19,8 @@
 //   pipeline's). --skip-smoothing: stop after enveloping (quality columns then describe the enveloped
 //   mesh). --voxels-per-cell: PipelineOptions::voxels_per_cell (default: the pipeline's rule).
 // --rescue-rounds N: PipelineOptions::rescue_rounds (default: the pipeline's).
+// --option NAME=VALUE: any CLI pipeline option by its flag name (set_pipeline_option, e.g.
+//   min-curve-cells=0, unresolved-patch=any), applied after the flags above; repeatable.
 // --write DIR: per model, DIR/<model>.vtu (the returned mesh, for an independent checker) and
 //   DIR/<model>.diag.txt: every hex with scaled Jacobian < 0.01 or degenerate, with its layer, element Type, scaled
 //   Jacobian as enveloped (a second, unsmoothed run of the same model: the pipeline is deterministic,
@@ -46,6 +48,7 @@
 
 #include "src/common/errors.hpp"
 #include "src/mesh_io.hpp"
+#include "src/pipeline/options.hpp"
 #include "src/pipeline/pipeline.hpp"
 #include "src/pipeline/regression.hpp"
 
@@ -104,6 +107,7 @@ struct SweepSettings {
   double voxels_per_cell = -1;  // < 0: the pipeline's default
   std::string write_dir;        // non-empty: write the mesh and the low-quality hex diagnosis here
   int rescue_rounds = -1;       // < 0: the pipeline's default
+  std::vector<std::pair<std::string, std::string>> options;  // --option NAME=VALUE, in order
 };
 
 const char* layer_name(const hf::HexMesh& mesh, int hex) {
@@ -216,6 +220,7 @@ int run_model(const std::string& path, const SweepSettings& settings, int fd) {
     options.skip_smoothing = settings.skip_smoothing;
     if (settings.voxels_per_cell >= 0) options.voxels_per_cell = settings.voxels_per_cell;
     if (settings.rescue_rounds >= 0) options.rescue_rounds = settings.rescue_rounds;
+    for (const auto& [name, value] : settings.options) set_pipeline_option(options, name, value);
     SurfaceMesh surface = load_domain_surface(path, options.read);
     send(fd, "tris", std::to_string(surface.triangles.size()));
     send(fd, "cell", fmt("%.4g", resolve_cell_size(options.grid, bounding_box(surface))));
@@ -416,7 +421,7 @@ int usage(const char* argv0) {
   std::fprintf(stderr,
                "usage: %s [--csv FILE] [--time-limit SECONDS] [--threads N] [--cells-along N] [--models DIR]\n"
                "          [--cell-size WORLD] [--envelope NAME] [--skip-smoothing] [--voxels-per-cell N] [--rescue-rounds N]\n"
-               "          [--write DIR] [filter...]\n",
+               "          [--write DIR] [--option NAME=VALUE]... [filter...]\n",
                argv0);
   return 2;
 }
@@ -443,7 +448,10 @@ int main(int argc, char** argv) {
     else if (a == "--models" && has_value) models_dir = argv[++i];
     else if (a == "--write" && has_value) settings.write_dir = argv[++i];
     else if (a == "--rescue-rounds" && has_value) settings.rescue_rounds = std::atoi(argv[++i]);
-    else if (a == "-h" || a == "--help" || a.rfind("--", 0) == 0) return usage(argv[0]);
+    else if (a == "--option" && has_value && std::strchr(argv[i + 1], '=')) {
+      const std::string kv = argv[++i];
+      settings.options.emplace_back(kv.substr(0, kv.find('=')), kv.substr(kv.find('=') + 1));
+    } else if (a == "-h" || a == "--help" || a.rfind("--", 0) == 0) return usage(argv[0]);
     else filters.push_back(a);
   }
   std::error_code ec;

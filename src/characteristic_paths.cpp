@@ -38,6 +38,10 @@ void validate(const PathOptions& o) {
     throw OptionError("samples_per_edge", "must be in [2, 64], got " + std::to_string(o.samples_per_edge));
   if (!(o.hausdorff_spacing_cells > 0.0) || o.hausdorff_spacing_cells > 10.0)
     throw OptionError("hausdorff_spacing_cells", "must be in (0, 10] cells, got " + fmt(o.hausdorff_spacing_cells));
+  if (!(o.max_path_distance_cells >= 0.0) || !std::isfinite(o.max_path_distance_cells))
+    throw OptionError("max_path_distance_cells", "must be a finite value >= 0, got " + fmt(o.max_path_distance_cells));
+  if (!(o.min_curve_length_cells >= 0.0) || !std::isfinite(o.min_curve_length_cells))
+    throw OptionError("min_curve_length_cells", "must be a finite value >= 0, got " + fmt(o.min_curve_length_cells));
   if (o.reroute_passes < 1 || o.reroute_passes > 100)
     throw OptionError("reroute_passes", "must be in [1, 100], got " + std::to_string(o.reroute_passes));
 }
@@ -541,7 +545,7 @@ double fit_ends_to_node(const Boundary& B, int J, const JunctionEnds& je, Allowe
 // distance / h + (number of curve ends - total cosine of the best edge fit), so that a node whose
 // edges point along the curves wins over a slightly nearer one whose edges do not.
 std::vector<int> choose_junction_nodes(const Boundary& B, const std::vector<Vec3>& junction_pos,
-                                       const std::vector<JunctionEnds>& ends) {
+                                       const std::vector<JunctionEnds>& ends, const std::vector<char>& wanted) {
   constexpr size_t kCandidates = 16;
   struct Cand {
     double cost;
@@ -551,6 +555,7 @@ std::vector<int> choose_junction_nodes(const Boundary& B, const std::vector<Vec3
   std::vector<std::pair<double, int>> near;
   std::vector<int> pick;
   for (int j = 0; j < static_cast<int>(junction_pos.size()); ++j) {
+    if (!wanted[j]) continue;
     const int k = static_cast<int>(ends[j].slots.size());
     near.clear();
     for (int u = 0; u < static_cast<int>(B.pos.size()); ++u)
@@ -577,28 +582,47 @@ std::vector<int> choose_junction_nodes(const Boundary& B, const std::vector<Vec3
   return node;
 }
 
+// Hausdorff distance between a curve and the chain its path becomes on the returned mesh, where
+// enveloping starts every path node at its target: the junction's position at a junction end, the
+// closest curve point elsewhere. A path that detours far from its curve projects onto a few spots
+// of it and leaves the rest uncovered.
+double projected_path_distance(const Boundary& B, const std::vector<int>& nodes, bool closed, const CurveInput& in,
+                               int curve, const std::vector<Vec3>& junction_pos, const Domain& domain,
+                               double spacing);
+
 Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, const std::vector<Vec3>& junction_pos,
                   const std::vector<Vec3>& junction_normal, const std::vector<std::vector<int>>& junction_fan,
-                  const std::vector<int>& order, const PathOptions& opt) {
+                  const std::vector<int>& order, const PathOptions& opt, const Domain& domain) {
   Attempt at;
   at.path.assign(curves.size(), {});
   at.closed.assign(curves.size(), 0);
   Router router(B, opt);
   const int ncurves = static_cast<int>(curves.size());
   const int njunctions = static_cast<int>(junction_pos.size());
-  // Curve ends at each junction: (curve, end 0 = start / 1 = end).
+  // Curves shorter than min_curve_length_cells are not routed: a chain of whole edges cannot follow
+  // them, and pinning their ends (less than a cell apart) crushes the hexes between.
+  std::vector<char> too_short(ncurves, 0);
+  for (int c = 0; c < ncurves; ++c) too_short[c] = curves[c].line.length < opt.min_curve_length_cells * B.h ? 1 : 0;
+  // Curve ends at each junction: (curve, end 0 = start / 1 = end). A junction gets a node unless
+  // every curve that ends there is too short.
   std::vector<std::vector<std::pair<int, int>>> slots(njunctions);
+  std::vector<char> wanted(njunctions, 1), ends_routed(njunctions, 0), ends_any(njunctions, 0);
   for (int c = 0; c < ncurves; ++c) {
     const CharacteristicCurve& cv = *curves[c].curve;
     if (cv.closed) continue;
+    for (int j : {cv.start_junction, cv.end_junction})
+      if (j >= 0) ends_any[j] = 1, ends_routed[j] |= too_short[c] ? 0 : 1;
+    if (too_short[c]) continue;
     if (cv.start_junction >= 0) slots[cv.start_junction].emplace_back(c, 0);
     if (cv.end_junction >= 0) slots[cv.end_junction].emplace_back(c, 1);
   }
+  for (int j = 0; j < njunctions; ++j) wanted[j] = !ends_any[j] || ends_routed[j];
   std::vector<JunctionEnds> ends;
   for (int j = 0; j < njunctions; ++j)
     ends.push_back(junction_ends(slots[j], curves, junction_pos[j], junction_normal[j], junction_fan[j], B.h));
-  at.junction_node = choose_junction_nodes(B, junction_pos, ends);
+  at.junction_node = choose_junction_nodes(B, junction_pos, ends, wanted);
   for (int j = 0; j < njunctions; ++j) {
+    if (!wanted[j]) continue;
     if (at.junction_node[j] >= 0) {
       router.owner(at.junction_node[j]) = kJunctionOwner;
     } else {
@@ -632,6 +656,12 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
     const CharacteristicCurve& cv = *in.curve;
     const Polyline& pl = in.line;
     const double L = pl.length;
+    if (too_short[c]) {
+      at.routing_failures.push_back({PathFailureKind::ShorterThanCell, c, -1, -1,
+                                     "curve " + std::to_string(c) + " (middle at " + fmt(pl.at(0.5 * L)) + ") is " +
+                                         fmt(L / B.h) + " cells long: not routed"});
+      continue;
+    }
     // Anchors (arc length, node) and whether the path closes on itself.
     std::vector<std::pair<double, int>> anchors;
     bool closed = cv.closed;
@@ -702,6 +732,12 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
         if (!closed && k + 1 == pieces) nodes.push_back(p.back());
       }
     }
+    double far = 0.0;
+    if (ok && opt.max_path_distance_cells > 0.0) {
+      far = projected_path_distance(B, nodes, closed, in, c, junction_pos, domain, opt.hausdorff_spacing_cells * B.h);
+      if (far <= opt.max_path_distance_cells * B.h) far = 0.0;
+      ok = far == 0.0;
+    }
     if (!ok) {
       // Release what this curve took (junction nodes stay with their junctions).
       for (int u : claimed)
@@ -712,9 +748,14 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
         if (u >= 0 && router.owner(u) == c) router.owner(u) = kFree;
       router.release_edges(claimed_edges);
       const Vec3 mid = pl.at(0.5 * L);
-      at.routing_failures.push_back({PathFailureKind::NoPath, c, -1, -1,
-                                     "no path of free boundary edges for curve " + std::to_string(c) + " (middle at " +
-                                         fmt(mid) + ")"});
+      if (far > 0.0)
+        at.routing_failures.push_back({PathFailureKind::FarFromCurve, c, -1, -1,
+                                       "the path of curve " + std::to_string(c) + " (middle at " + fmt(mid) +
+                                           ") would end " + fmt(far / B.h) + " cells from it: dropped"});
+      else
+        at.routing_failures.push_back({PathFailureKind::NoPath, c, -1, -1,
+                                       "no path of free boundary edges for curve " + std::to_string(c) +
+                                           " (middle at " + fmt(mid) + ")"});
       continue;
     }
     if (closed) router.claim(nodes, true, c);
@@ -875,7 +916,36 @@ double polyline_hausdorff_one_way(const Polyline& from, const Polyline& to, doub
   return worst;
 }
 
+double projected_path_distance(const Boundary& B, const std::vector<int>& nodes, bool closed, const CurveInput& in,
+                               int curve, const std::vector<Vec3>& junction_pos, const Domain& domain,
+                               double spacing) {
+  Polyline chain;
+  for (int u : nodes) chain.p.push_back(domain.closest_on_curve(B.pos[u], curve));
+  const CharacteristicCurve& cv = *in.curve;
+  if (!cv.closed && cv.start_junction >= 0) chain.p.front() = junction_pos[cv.start_junction];
+  if (!cv.closed && !closed && cv.end_junction >= 0) chain.p.back() = junction_pos[cv.end_junction];
+  chain.closed = closed;
+  chain.finish();
+  return std::max(polyline_hausdorff_one_way(chain, in.line, spacing), polyline_hausdorff_one_way(in.line, chain, spacing));
+}
+
 }  // namespace
+
+UnresolvedPatch parse_unresolved_patch(std::string_view name) {
+  if (name == "region") return UnresolvedPatch::Region;
+  if (name == "closest") return UnresolvedPatch::Closest;
+  if (name == "any") return UnresolvedPatch::Any;
+  throw OptionError("unresolved-patch", "unknown value '" + std::string(name) + "' (valid: region, closest, any)");
+}
+
+std::string_view unresolved_patch_name(UnresolvedPatch p) {
+  switch (p) {
+    case UnresolvedPatch::Region: return "region";
+    case UnresolvedPatch::Closest: return "closest";
+    case UnresolvedPatch::Any: return "any";
+  }
+  return "unknown";
+}
 
 const char* to_string(PathFailureKind kind) {
   switch (kind) {
@@ -886,6 +956,8 @@ const char* to_string(PathFailureKind kind) {
     case PathFailureKind::RegionOffPatch: return "region_off_patch";
     case PathFailureKind::QuadEnclosedByCurve: return "quad_enclosed_by_curve";
     case PathFailureKind::DoublesBack: return "doubles_back";
+    case PathFailureKind::FarFromCurve: return "far_from_curve";
+    case PathFailureKind::ShorterThanCell: return "shorter_than_cell";
   }
   return "unknown";
 }
@@ -985,7 +1057,7 @@ CharacteristicNodes select_characteristic_nodes(HexMesh& mesh, const Domain& dom
     if (std::find(tried.begin(), tried.end(), order) != tried.end()) break;
     tried.push_back(order);
     ++passes;
-    Attempt at = route_all(B, curves, junction_pos, junction_normal, junction_fan, order, options);
+    Attempt at = route_all(B, curves, junction_pos, junction_normal, junction_fan, order, options, domain);
     Evaluation ev = evaluate(B, at, curves, closest_patch_of_quad, npatch);
     const size_t nf = ev.failures.size();
     if (nf < best_failures) {
@@ -1060,12 +1132,73 @@ CharacteristicNodes select_characteristic_nodes(HexMesh& mesh, const Domain& dom
       }
     }
   }
+  // Unresolved curves (no path) are absent at this resolution: a junction keeps its node only if
+  // a curve with a path ends there (two pinned nodes a cell apart for the ends of a curve shorter
+  // than a cell cannot both be honoured by one outer face).
+  std::vector<char> resolved(ncurves, 0);
+  for (int c = 0; c < ncurves; ++c) resolved[c] = out.paths[c].nodes.empty() ? 0 : 1;
+  std::vector<char> junction_kept(features.junctions.size(), 0);
+  for (int c = 0; c < ncurves; ++c) {
+    if (!resolved[c]) {
+      const Polyline& pl = curves[c].line;
+      const bool loop = pl.closed || (features.curves[c].start_junction >= 0 &&
+                                          features.curves[c].start_junction == features.curves[c].end_junction);
+      const double ends = pl.closed ? 0.0 : (pl.p.back() - pl.p.front()).norm();
+      rep.unresolved.push_back({c, pl.length, ends});
+      const double span = loop || ends <= 0.0 ? pl.length / 3.0 : ends;
+      const double suggestion = std::min(0.5 * span, 0.5 * B.h);
+      if (suggestion > 0.0 && (rep.suggested_cell_size_world == 0.0 || suggestion < rep.suggested_cell_size_world))
+        rep.suggested_cell_size_world = suggestion;
+      continue;
+    }
+    for (int j : {features.curves[c].start_junction, features.curves[c].end_junction})
+      if (j >= 0) junction_kept[j] = 1;
+  }
   out.junction_nodes.assign(features.junctions.size(), -1);
   for (size_t j = 0; j < features.junctions.size(); ++j) {
     const int u = best.junction_node[j];
     if (u < 0) continue;
+    if (!junction_kept[j] && options.release_unresolved_junctions) {
+      ++rep.released_junctions;  // the node keeps the Surface role of its region
+      continue;
+    }
     out.junction_nodes[j] = B.node_of[u];
     mesh.constraints[B.node_of[u]] = {NodeRole::Junction, static_cast<int>(j)};
+  }
+  // A region that an unresolved curve should have split spans the patches on both sides, but got
+  // one of them: its nodes go to the closest of the patches joined by unresolved curves (not
+  // across a resolved path: nodes next to a path keep the region's patch, as they are meant to).
+  if (!rep.unresolved.empty() && npatch > 0 && options.unresolved_patch != UnresolvedPatch::Region) {
+    std::vector<int> group(npatch);
+    std::iota(group.begin(), group.end(), 0);
+    bool any = false;
+    for (const auto& u : rep.unresolved) {
+      const CharacteristicCurve& cv = features.curves[u.curve];
+      if (cv.patch_left < 0 || cv.patch_right < 0 || cv.patch_left == cv.patch_right) continue;
+      const int a = find_root(group, cv.patch_left), b = find_root(group, cv.patch_right);
+      if (a != b) group[std::max(a, b)] = std::min(a, b), any = true;
+    }
+    std::vector<int> group_size(npatch, 0);
+    for (int p = 0; p < npatch; ++p) ++group_size[find_root(group, p)];
+    for (int u = 0; any && u < static_cast<int>(B.node_of.size()); ++u) {
+      const int v = B.node_of[u];
+      const NodeConstraint c = mesh.constraints[v];
+      if (c.role != NodeRole::Surface || c.id < 0 || group_size[find_root(group, c.id)] < 2) continue;
+      bool beside_path = false;
+      for (int i = B.adj_begin[u]; i < B.adj_begin[u + 1] && !beside_path; ++i)
+        beside_path = mesh.constraints[B.node_of[B.adj[i].first]].role != NodeRole::Surface;
+      if (beside_path) continue;
+      if (options.unresolved_patch == UnresolvedPatch::Any) {
+        mesh.constraints[v] = {NodeRole::Surface, -1};
+        ++rep.repatched_nodes;
+        continue;
+      }
+      const int q = domain.closest_patch(mesh.positions[v]);
+      if (q >= 0 && q < npatch && q != c.id && find_root(group, q) == find_root(group, c.id)) {
+        mesh.constraints[v] = {NodeRole::Surface, q};
+        ++rep.repatched_nodes;
+      }
+    }
   }
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -15,7 +15,15 @@
 // Roles afterwards (in place, mesh.constraints): Junction (id = junction id) on junction nodes, Curve
 // (id = curve id) on the other path nodes (isolated end points included), Surface (id = patch of the
 // node's region) on the other boundary nodes, Interior elsewhere.
+//
+// A curve without a path (shorter than min_curve_length_cells, no chain of free edges, or a chain
+// that would end farther than max_path_distance_cells from it) is treated as absent at this
+// resolution (PathReport::unresolved): a junction keeps its node only if a curve with a path ends
+// there, and the nodes of a region that spans several patches joined by unresolved curves are tied
+// as unresolved_patch says, so nothing pins or pulls a node across a curve the mesh cannot follow.
+#include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "geometry/domain.hpp"
@@ -24,6 +32,17 @@
 #include "src/hex_mesh.hpp"
 
 namespace hf {
+
+// Which patch the boundary nodes of a region get when unresolved curves cross the region (the region
+// then spans the patches those curves separate, and one patch id cannot be right for all its nodes).
+enum class UnresolvedPatch : std::uint8_t {
+  Region,   // the region's patch for all of them (nodes on the other side are pulled across the curve)
+  Closest,  // each node the patch closest to it among the patches joined by unresolved curves
+  Any,      // patch -1: each node the closest point of the whole surface
+};
+// "region", "closest", "any"; OptionError("unresolved-patch") listing them otherwise.
+UnresolvedPatch parse_unresolved_patch(std::string_view name);
+std::string_view unresolved_patch_name(UnresolvedPatch p);
 
 struct PathOptions {
   // Radius of the search tube around a curve, in cells (h = mean boundary edge length), > 0.
@@ -37,6 +56,21 @@ struct PathOptions {
   double hausdorff_spacing_cells = 0.25;
   // Attempts at routing all curves, >= 1: after a failed attempt the curves that failed go first.
   int reroute_passes = 3;
+  // A path is dropped (the curve left unresolved, FarFromCurve) when the chain it becomes on the
+  // returned mesh (every path node at its target: junction position or closest curve point) would
+  // be farther than this from its curve (two-sided Hausdorff), in cells; >= 0, 0 = never drop.
+  double max_path_distance_cells = 1.0;
+  // Curves shorter than this many cells are not routed (ShorterThanCell: left unresolved, their
+  // junctions get no node unless a routed curve ends there); >= 0, 0 = route every curve.
+  double min_curve_length_cells = 0.5;
+  // What nodes of a region crossed by unresolved curves are tied to (nodes next to a path keep the
+  // region's patch in every case).
+  // Any by default: Closest, judged from the primitive mesh a cell inside, pulls outer nodes to the
+  // rim of the wrong patch (stepped_shaft min SJ 0.21 -> 0.0005); Region pulls them across the curve.
+  UnresolvedPatch unresolved_patch = UnresolvedPatch::Any;
+  // A junction none of whose curves got a path keeps no node (its node takes the Surface role of
+  // its region). false: every junction keeps its node, as before this option existed.
+  bool release_unresolved_junctions = true;
 };
 
 enum class PathFailureKind {
@@ -47,6 +81,8 @@ enum class PathFailureKind {
   RegionOffPatch,           // a region borders a curve that does not touch the region's patch
   QuadEnclosedByCurve,      // a boundary quad has all four edges on the path of one curve
   DoublesBack,              // an open path runs backwards along its curve by more than 1.5 cells
+  FarFromCurve,             // the path found would end farther than max_path_distance_cells from its curve
+  ShorterThanCell,          // the curve is shorter than min_curve_length_cells: not routed
 };
 const char* to_string(PathFailureKind kind);
 
@@ -65,6 +101,17 @@ struct CurvePathReport {
   double hausdorff_curve_to_path_world = 0.0;  // max over curve samples of the distance to the path
 };
 
+// A curve that got no path at this cell size (PathFailureKind::NoPath, FarFromCurve or
+// ShorterThanCell): the mesh treats it as absent. Its junctions keep a Junction node only if a curve
+// with a path ends there, and the boundary nodes of a region it crosses (not next to a path) are
+// tied as PathOptions::unresolved_patch says (default: to the closest surface point), so no node is
+// pinned or pulled across a curve the mesh cannot follow.
+struct UnresolvedCurve {
+  int curve = -1;
+  double length_world = 0.0;        // arc length of the curve
+  double end_distance_world = 0.0;  // straight distance between its two end points (closed: 0)
+};
+
 struct PatchRegionReport {
   int patch = -1;
   int regions = 0;                    // must be 1
@@ -81,6 +128,13 @@ struct PathReport {
   std::vector<CurvePathReport> curves;     // one per curve
   std::vector<PatchRegionReport> patches;  // one per patch
   std::vector<PathFailure> failures;
+  std::vector<UnresolvedCurve> unresolved;  // curves without a path, by curve id
+  int released_junctions = 0;  // junctions left without a node: no curve with a path ends there
+  int repatched_nodes = 0;     // boundary nodes given another patch (or -1) than their region's (see above)
+  // A cell size that should resolve the unresolved curves: half the shortest distance between an
+  // unresolved curve's end points (a third of its length if closed), at most half the cell size
+  // used; 0 when every curve has a path.
+  double suggested_cell_size_world = 0.0;
   double seconds = 0.0;
   bool ok() const { return failures.empty(); }
 };

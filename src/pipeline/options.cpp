@@ -59,6 +59,25 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.grid.min_component_cells = static_cast<int>(parse_integer_option("min-component-cells", s, 1, 1000000000L));
       });
+  // Characteristic nodes
+  add("min-curve-cells", "CELLS", "curves shorter than this many cells get no path and are treated as absent "
+                                  "(their junctions are not pinned); 0 routes every curve (default 0.5)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.paths.min_curve_length_cells = parse_number_option("min-curve-cells", s, 0.0, 100.0);
+      });
+  add("max-path-distance", "CELLS", "a path that would end farther than this from its curve (cells) is dropped and "
+                                    "the curve treated as absent; 0 keeps every path (default 1)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.paths.max_path_distance_cells = parse_number_option("max-path-distance", s, 0.0, 1000.0);
+      });
+  add("release-unresolved-junctions", "BOOL", "a junction none of whose curves got a path pins no node "
+                                             "(default true)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.paths.release_unresolved_junctions = parse_bool_option("release-unresolved-junctions", s);
+      });
+  add("unresolved-patch", "NAME", "patch of the nodes of a region crossed by unresolved curves: region, closest, "
+                                  "any (default: the closest surface point)",
+      [](PipelineOptions& o, const std::string& s) { o.paths.unresolved_patch = parse_unresolved_patch(s); });
   // Enveloping
   add("envelope", "NAME", "enveloping scheme: none, mode1, double-mode2, double-nonisomorphic (default)",
       [](PipelineOptions& o, const std::string& s) { o.envelope.scheme = parse_envelope_scheme(s); });

@@ -178,6 +178,27 @@ RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const Pipeline
   return rep;
 }
 
+std::string unresolved_curves_warning(const PathReport& report) {
+  if (report.unresolved.empty()) return {};
+  constexpr size_t kListed = 10;
+  std::string ids;
+  double shortest = report.unresolved.front().length_world;
+  for (size_t i = 0; i < report.unresolved.size(); ++i) {
+    shortest = std::min(shortest, report.unresolved[i].length_world);
+    if (i < kListed) ids += (i ? ", " : "") + std::to_string(report.unresolved[i].curve);
+  }
+  if (report.unresolved.size() > kListed) ids += ", ...";
+  char head[160], tail[96] = "";
+  std::snprintf(head, sizeof head, "%zu characteristic curve(s) have no path at cell size %.4g and are treated as absent",
+                report.unresolved.size(), report.cell_size_world);
+  if (report.suggested_cell_size_world > 0.0)
+    std::snprintf(tail, sizeof tail, ": a cell size of about %.3g should resolve them",
+                  report.suggested_cell_size_world);
+  char len[48];
+  std::snprintf(len, sizeof len, "; shortest %.4g long)", shortest);
+  return std::string(head) + " (curve" + (report.unresolved.size() > 1 ? "s " : " ") + ids + len + tail;
+}
+
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {
   const PipelineOptions o = resolve_options(input_options);
   PipelineResult r;
@@ -234,6 +255,10 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   CharacteristicNodes nodes = select_characteristic_nodes(primitive.mesh, *domain, surface, r.features, o.paths);
   r.path_report = nodes.report;
   clock.lap("characteristic nodes");
+  if (const std::string w = unresolved_curves_warning(r.path_report); !w.empty()) {
+    r.warnings.push_back(w);
+    report_progress(progress, "warning", 1.0, w);
+  }
 
   // 4. Enveloping (checks its own invariants after each step).
   report_progress(progress, "envelope", 0.0);

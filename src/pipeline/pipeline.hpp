@@ -98,6 +98,9 @@ struct PipelineResult {
   SmoothingReport smoothing_report;
   RescueReport rescue;
   std::vector<std::string> refinements;  // one line per topology retry (refine_attempts)
+  // One line per condition the user should know about although meshing went on (also sent once
+  // through the progress callback as stage "warning"): curves left unresolved at this cell size.
+  std::vector<std::string> warnings;
   HexMesh mesh;
   std::vector<CharacteristicPath> paths;
   QualitySummary quality;
@@ -128,6 +131,11 @@ double distance_field_voxels_per_cell(const PipelineOptions& options, const Surf
 // constraints do not.
 RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const PipelineOptions& options,
                              const ProgressFn& progress = {});
+
+// The warning for curves without a path (PathReport::unresolved), empty when there are none:
+// "3 characteristic curve(s) have no path at cell size 0.05 and are treated as absent (curves 2, 5, 9;
+// shortest 0.012 long): a cell size of about 0.006 should resolve them".
+std::string unresolved_curves_warning(const PathReport& report);
 
 // Applies the smoothing preset, then validates every option (OptionError names the first bad one).
 PipelineOptions resolve_options(PipelineOptions options);

@@ -113,8 +113,20 @@ json path_report_json(const PathReport& p) {
                       {"hausdorff_curve_to_path", c.hausdorff_curve_to_path_world}});
   json failures = json::array();
   for (const auto& f : p.failures) failures.push_back({{"kind", to_string(f.kind)}, {"message", f.message}});
-  return {{"boundary_nodes", p.boundary_nodes}, {"boundary_quads", p.boundary_quads}, {"regions", p.regions},
-          {"curves", curves}, {"failures", failures}, {"seconds", p.seconds}};
+  json unresolved = json::array();
+  for (const auto& u : p.unresolved)
+    unresolved.push_back({{"curve", u.curve}, {"length", u.length_world}, {"end_distance", u.end_distance_world}});
+  return {{"boundary_nodes", p.boundary_nodes},
+          {"boundary_quads", p.boundary_quads},
+          {"regions", p.regions},
+          {"curves", curves},
+          {"failures", failures},
+          {"unresolved_curves", unresolved},
+          {"unresolved_count", p.unresolved.size()},
+          {"released_junctions", p.released_junctions},
+          {"repatched_nodes", p.repatched_nodes},
+          {"suggested_cell_size", p.suggested_cell_size_world},
+          {"seconds", p.seconds}};
 }
 
 json fidelity_json(const FidelityReport& f) {
@@ -195,6 +207,7 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
   j["envelope"] = envelope_json(r.envelope_report);
   j["smoothing"] = smoothing_json(r.smoothing_report);
   j["refinements"] = r.refinements;
+  j["warnings"] = r.warnings;
   j["validity_rescue"] = {{"rounds", r.rescue.rounds},
                           {"released_nodes", r.rescue.released_nodes},
                           {"inverted_before", r.rescue.inverted_before},
@@ -228,6 +241,11 @@ std::string pipeline_summary_table(const PipelineResult& r) {
                 std::string(envelope_scheme_name(r.envelope_report.scheme)).c_str(), r.mesh.hex_count(),
                 r.mesh.node_count(), r.envelope_report.types_final.describe().c_str());
   s << line;
+  std::snprintf(line, sizeof line, "paths      %zu of %zu curves with a path, %zu unresolved (treated as absent)\n",
+                r.features.curves.size() - r.path_report.unresolved.size(), r.features.curves.size(),
+                r.path_report.unresolved.size());
+  s << line;
+  for (const std::string& w : r.warnings) s << "WARNING    " << w << "\n";
   std::snprintf(line, sizeof line, "smoothing  %s (%s); max constraint violation %.3g of the edge length\n",
                 r.smoothing_report.converged ? "converged" : "NOT converged", r.smoothing_report.reason.c_str(),
                 r.smoothing_report.max_violation_relative);

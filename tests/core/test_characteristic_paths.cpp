@@ -13,6 +13,7 @@
 #include "src/mesh_topology.hpp"
 #include "src/primitive_mesh.hpp"
 #include "support/analytic_domain.hpp"
+#include "support/path_shapes.hpp"
 
 using namespace hf;
 
@@ -277,6 +278,12 @@ TEST(CharacteristicPaths, InvalidOptionsNameTheOption) {
   o = {};
   o.hausdorff_spacing_cells = 0;
   EXPECT_EQ(option_of(o), "hausdorff_spacing_cells");
+  o = {};
+  o.max_path_distance_cells = -1;
+  EXPECT_EQ(option_of(o), "max_path_distance_cells");
+  o = {};
+  o.min_curve_length_cells = std::nan("");
+  EXPECT_EQ(option_of(o), "min_curve_length_cells");
 }
 
 TEST(CharacteristicPaths, CoarsestBoxStillRoutes) {
@@ -322,7 +329,8 @@ struct RealCase {
   CharacteristicNodes nodes;
 };
 
-RealCase run_real(SurfaceMesh s, const ExpectedTopology& topo, const GridOptions& grid, double voxel_cells = 0.25) {
+RealCase run_real(SurfaceMesh s, const ExpectedTopology& topo, const GridOptions& grid, double voxel_cells = 0.25,
+                  const PathOptions& paths = {}) {
   RealCase c;
   c.surface = std::move(s);
   c.features = find_features(c.surface);
@@ -332,7 +340,7 @@ RealCase run_real(SurfaceMesh s, const ExpectedTopology& topo, const GridOptions
   d.band_width_world = 3 * h;
   c.domain = make_surface_domain(c.surface, c.features, d);
   c.primitive = build_primitive_mesh(*c.domain, topo, grid);
-  c.nodes = select_characteristic_nodes(c.primitive.mesh, *c.domain, c.surface, c.features);
+  c.nodes = select_characteristic_nodes(c.primitive.mesh, *c.domain, c.surface, c.features, paths);
   return c;
 }
 
@@ -450,3 +458,129 @@ TEST(CharacteristicPathsReal, WallAboutACellHighKeepsItsOwnPatch) {
   }
   EXPECT_GT(on_strip, 0);
 }
+
+// ---- curves the cells cannot follow -------------------------------------------------------------
+namespace {
+
+double curve_length(const SurfaceMesh& s, const CharacteristicCurve& c) {
+  double L = 0.0;
+  for (size_t i = 0; i + 1 < c.vertices.size(); ++i) L += (s.vertices[c.vertices[i + 1]] - s.vertices[c.vertices[i]]).norm();
+  if (c.closed) L += (s.vertices[c.vertices.front()] - s.vertices[c.vertices.back()]).norm();
+  return L;
+}
+
+}  // namespace
+
+TEST(CharacteristicPathsUnresolved, CurvesShorterThanHalfACellAreAbsent) {
+  // A pyramid 0.06 wide on a box, cell 0.2: its 8 curves (0.06 and 0.052 long) get no path, its 5
+  // junctions no node (no routed curve ends there), the box's 12 edges keep theirs.
+  GridOptions o;
+  o.cell_size_world = 0.2;
+  const RealCase c = run_real(test::box_with_pyramid_bump(0.03), {1, 0, 0}, o);
+  ASSERT_EQ(c.features.curves.size(), 20u);
+  ASSERT_EQ(c.features.junctions.size(), 13u);
+  const PathReport& rep = c.nodes.report;
+  std::set<int> short_curves, unresolved;
+  for (size_t k = 0; k < c.features.curves.size(); ++k) {
+    const bool is_short = curve_length(c.surface, c.features.curves[k]) < 0.1;
+    if (is_short) short_curves.insert(static_cast<int>(k));
+    EXPECT_EQ(c.nodes.paths[k].nodes.empty(), is_short) << "curve " << k;
+  }
+  EXPECT_EQ(short_curves.size(), 8u);
+  for (const auto& u : rep.unresolved) {
+    unresolved.insert(u.curve);
+    EXPECT_NEAR(u.length_world, curve_length(c.surface, c.features.curves[u.curve]), 1e-12);
+  }
+  EXPECT_EQ(unresolved, short_curves);
+  int short_failures = 0;
+  for (const auto& f : rep.failures) short_failures += f.kind == PathFailureKind::ShorterThanCell;
+  EXPECT_EQ(short_failures, 8);
+  // Half the shortest distance between a short curve's ends: a ridge, 0.03 sqrt(3).
+  EXPECT_NEAR(rep.suggested_cell_size_world, 0.5 * 0.03 * std::sqrt(3.0), 1e-12);
+  int bump_junctions = 0;
+  for (size_t j = 0; j < c.features.junctions.size(); ++j) {
+    const Vec3 p = c.surface.vertices[c.features.junctions[j].vertex];
+    const bool on_bump = p.z() > 0.59 && (p - Vec3(1, 0.5, 0.6)).norm() < 0.05;
+    bump_junctions += on_bump;
+    EXPECT_EQ(c.nodes.junction_nodes[j] < 0, on_bump) << "junction " << j;
+  }
+  EXPECT_EQ(bump_junctions, 5);
+  int junction_roles = 0;
+  for (const NodeConstraint& k : c.primitive.mesh.constraints) {
+    junction_roles += k.role == NodeRole::Junction;
+    if (k.role == NodeRole::Surface) EXPECT_GE(k.id, 0);  // every top node is next to a path here
+  }
+  EXPECT_EQ(junction_roles, 8);
+  EXPECT_EQ(rep.repatched_nodes, 0);
+  EXPECT_EQ(rep.released_junctions, 0);  // never chosen: no routed curve ends there
+}
+
+TEST(CharacteristicPathsUnresolved, NodesOfARegionCrossedByUnresolvedCurvesGoToTheSurface) {
+  // Cell 0.1 and curves under a cell skipped: the top face's region spans the pyramid's 4 patches
+  // too, so its nodes not next to a path are tied to the closest surface point (patch -1), only
+  // there; with UnresolvedPatch::Region they keep the region's patch.
+  GridOptions o;
+  o.cell_size_world = 0.1;
+  PathOptions p;
+  p.min_curve_length_cells = 1.0;
+  const RealCase c = run_real(test::box_with_pyramid_bump(0.03), {1, 0, 0}, o, 0.25, p);
+  EXPECT_EQ(c.nodes.report.unresolved.size(), 8u);
+  int any_patch = 0;
+  for (int v = 0; v < c.primitive.mesh.node_count(); ++v) {
+    const NodeConstraint& k = c.primitive.mesh.constraints[v];
+    if (k.role != NodeRole::Surface || k.id >= 0) continue;
+    ++any_patch;
+    EXPECT_GT(c.primitive.mesh.positions[v].z(), 0.4) << "node " << v;
+  }
+  EXPECT_GT(any_patch, 0);
+  EXPECT_EQ(any_patch, c.nodes.report.repatched_nodes);
+  p.unresolved_patch = UnresolvedPatch::Region;
+  const RealCase r = run_real(test::box_with_pyramid_bump(0.03), {1, 0, 0}, o, 0.25, p);
+  EXPECT_EQ(r.nodes.report.repatched_nodes, 0);
+  for (const NodeConstraint& k : r.primitive.mesh.constraints)
+    if (k.role == NodeRole::Surface) EXPECT_GE(k.id, 0);
+  EXPECT_EQ(parse_unresolved_patch("closest"), UnresolvedPatch::Closest);
+  EXPECT_EQ(unresolved_patch_name(UnresolvedPatch::Any), "any");
+  EXPECT_THROW(parse_unresolved_patch("nearest"), OptionError);
+}
+
+TEST(CharacteristicPathsUnresolved, RoutingEveryCurvePinsTheBumpJunctions) {
+  // min_curve_length_cells 0 routes the pyramid's curves too: whatever gets a path keeps its junctions.
+  GridOptions o;
+  o.cell_size_world = 0.2;
+  PathOptions p;
+  p.min_curve_length_cells = 0.0;
+  const RealCase c = run_real(test::box_with_pyramid_bump(0.03), {1, 0, 0}, o, 0.25, p);
+  for (const auto& f : c.nodes.report.failures) EXPECT_NE(f.kind, PathFailureKind::ShorterThanCell);
+  for (size_t j = 0; j < c.features.junctions.size(); ++j) {
+    bool routed_end = false;
+    for (size_t k = 0; k < c.features.curves.size(); ++k) {
+      const auto& cv = c.features.curves[k];
+      routed_end = routed_end || (!c.nodes.paths[k].nodes.empty() &&
+                                  (cv.start_junction == static_cast<int>(j) || cv.end_junction == static_cast<int>(j)));
+    }
+    EXPECT_EQ(c.nodes.junction_nodes[j] >= 0, routed_end) << "junction " << j;
+  }
+}
+
+TEST(CharacteristicPathsUnresolved, PathsFartherThanTheLimitAreDropped) {
+  // A cylinder's circles become chords of the circle on the returned mesh: a few hundredths of a
+  // cell off. A limit below that drops both paths (FarFromCurve); the default keeps them.
+  GridOptions o;
+  o.cells_along_longest = 16;
+  const SurfaceMesh cyl = shapes::cylinder(Vec3(0, 0, 0), Vec3(0, 0, 1.2), 1.0, 48);
+  const RealCase keep = run_real(cyl, {1, 0, 0}, o);
+  EXPECT_TRUE(keep.nodes.report.ok()) << failures(keep.nodes.report);
+  EXPECT_TRUE(keep.nodes.report.unresolved.empty());
+  PathOptions tight;
+  tight.max_path_distance_cells = 1e-6;
+  const RealCase drop = run_real(cyl, {1, 0, 0}, o, 0.25, tight);
+  ASSERT_EQ(drop.nodes.report.unresolved.size(), 2u);
+  int far = 0;
+  for (const auto& f : drop.nodes.report.failures) far += f.kind == PathFailureKind::FarFromCurve;
+  EXPECT_EQ(far, 2);
+  for (const auto& p : drop.nodes.paths) EXPECT_TRUE(p.nodes.empty());
+  for (const NodeConstraint& k : drop.primitive.mesh.constraints) EXPECT_NE(k.role, NodeRole::Curve);
+  EXPECT_DOUBLE_EQ(drop.nodes.report.suggested_cell_size_world, 0.5 * keep.nodes.report.cell_size_world);
+}
+

@@ -1,0 +1,64 @@
+// Curves the cells cannot follow are treated as absent: the mesh stays valid, the report lists
+// them and the pipeline warns once with a cell size that would resolve them.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "src/pipeline/pipeline.hpp"
+#include "src/pipeline/report.hpp"
+#include "support/path_shapes.hpp"
+
+namespace hf {
+namespace {
+
+PipelineResult mesh_bump(bool as_before) {
+  PipelineOptions o;
+  o.grid.cell_size_world = 0.2;
+  o.threads = 1;
+  if (as_before) {  // every curve routed, every path kept, every junction pinned, region patches
+    o.paths.min_curve_length_cells = 0.0;
+    o.paths.max_path_distance_cells = 0.0;
+    o.paths.unresolved_patch = UnresolvedPatch::Region;
+    o.paths.release_unresolved_junctions = false;
+  }
+  return run_pipeline(test::box_with_pyramid_bump(0.03), o);
+}
+
+TEST(UnresolvedCurves, PyramidSmallerThanACellGivesAValidMeshAndOneWarning) {
+  // Before (every curve routed, their junctions pinned 0.06 apart on 0.2 cells): valid but 15
+  // nearly flat hexes, min scaled Jacobian 0.0000. Absent: 0.377.
+  const PipelineResult r = mesh_bump(false);
+  EXPECT_EQ(r.quality.nonpositive_scaled_jacobian, 0);
+  EXPECT_GT(r.quality.scaled_jacobian.min, 0.2);
+  EXPECT_EQ(r.path_report.unresolved.size(), 8u);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("8 characteristic curve(s) have no path at cell size 0.2"), std::string::npos)
+      << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("a cell size of about 0.026"), std::string::npos) << r.warnings[0];
+  EXPECT_EQ(r.fidelity.curves_without_path, 8);
+  const std::string table = pipeline_summary_table(r);
+  EXPECT_NE(table.find("12 of 20 curves with a path, 8 unresolved"), std::string::npos) << table;
+  const std::string json = pipeline_report_json(r, resolve_options(PipelineOptions{}));
+  EXPECT_NE(json.find("\"unresolved_count\": 8"), std::string::npos);
+}
+
+TEST(UnresolvedCurves, RoutingThePyramidAnywayFlattensHexes) {
+  // The behaviour before, still reachable through the options: what the test above fixes.
+  const PipelineResult r = mesh_bump(true);
+  EXPECT_LT(r.quality.scaled_jacobian.min, 0.05);
+  EXPECT_LT(r.path_report.unresolved.size(), 8u);  // some of the pyramid's curves get a path
+}
+
+TEST(UnresolvedCurves, NoWarningWhenEveryCurveHasAPath) {
+  PathReport rep;
+  EXPECT_EQ(unresolved_curves_warning(rep), "");
+  rep.cell_size_world = 0.5;
+  rep.unresolved.push_back({3, 0.125, 0.1});
+  rep.suggested_cell_size_world = 0.05;
+  EXPECT_EQ(unresolved_curves_warning(rep),
+            "1 characteristic curve(s) have no path at cell size 0.5 and are treated as absent (curve 3; shortest "
+            "0.125 long): a cell size of about 0.05 should resolve them");
+}
+
+}  // namespace
+}  // namespace hf
