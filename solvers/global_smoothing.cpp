@@ -146,22 +146,41 @@ class CentreGuard final : public ceres::EvaluationCallback {
   bool valid_ = true;
 };
 
-// Reports progress and, while untangling, stops as soon as every corner Jacobian is positive: from
-// there the pure metric takes over (the regularised one is only a way out of the tangle).
+// Reports progress, and ends a minimisation early: while untangling as soon as every corner
+// Jacobian is positive (from there the pure metric takes over; the regularised one is only a way
+// out of the tangle), in the pure phase by the TailRule, whose best iterate restore_best() puts back.
 class IterationWatch final : public ceres::IterationCallback {
  public:
-  IterationWatch(std::function<void(int)> fn, const HexMesh* untangling_mesh, const Setup& setup)
-      : fn_(std::move(fn)), mesh_(untangling_mesh), setup_(setup) {}
+  IterationWatch(std::function<void(int)> fn, HexMesh& mesh, const Setup& setup, bool untangling,
+                 double tail_tolerance)
+      : fn_(std::move(fn)), mesh_(mesh), setup_(setup), untangling_(untangling), tail_(tail_tolerance) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (fn_) fn_(s.iteration);
-    if (mesh_ && min_corner_det_relative(*mesh_, setup_) > 0.0) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-    return ceres::SOLVER_CONTINUE;
+    if (untangling_)
+      return min_corner_det_relative(mesh_, setup_) > 0.0 ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                                                          : ceres::SOLVER_CONTINUE;
+    if (s.iteration == 0 || !s.step_is_successful || !tail_.in_tail(s.cost, s.cost_change))
+      return ceres::SOLVER_CONTINUE;
+    if (tail_.record(s.iteration, min_scaled_jacobian_in(mesh_, setup_))) {
+      best_.resize(setup_.free_nodes.size());
+      for (size_t i = 0; i < best_.size(); ++i) best_[i] = mesh_.positions[setup_.free_nodes[i]];
+    }
+    return tail_.stop(s.iteration) ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+  // After the solve: back to the best tail iterate if the last one is worse; true if it did.
+  bool restore_best() {
+    if (!tail_.has_best() || !(min_scaled_jacobian_in(mesh_, setup_) < tail_.best())) return false;
+    for (size_t i = 0; i < best_.size(); ++i) mesh_.positions[setup_.free_nodes[i]] = best_[i];
+    return true;
   }
 
  private:
   std::function<void(int)> fn_;
-  const HexMesh* mesh_;
+  HexMesh& mesh_;
   const Setup& setup_;
+  bool untangling_;
+  TailRule tail_;
+  std::vector<Vec3> best_;  // free node positions of the best tail iterate
 };
 
 ceres::Problem::Options problem_options(ceres::EvaluationCallback* callback) {
@@ -243,14 +262,16 @@ class GlobalSolver final : public StepSolver {
     o.num_threads = 1;
     o.logging_type = ceres::SILENT;
     o.minimizer_progress_to_stdout = false;
-    IterationWatch watch(progress_, delta > 0.0 ? &mesh_ : nullptr, setup_);
-    if (progress_ || delta > 0.0) o.callbacks.push_back(&watch);
-    o.update_state_every_iteration = delta > 0.0;
+    IterationWatch watch(progress_, mesh_, setup_, delta > 0.0, options_.tail_function_tolerance);
+    o.callbacks.push_back(&watch);
+    o.update_state_every_iteration = true;  // the watch reads the mesh
     ceres::Solver::Summary summary;
     ceres::Solve(o, problem, &summary);
+    const bool restored = delta <= 0.0 && watch.restore_best();
     SolveOutcome out;
     out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
     out.termination = ceres::TerminationTypeToString(summary.termination_type);
+    if (restored) out.termination += " (best tail iterate)";
     if (options_.keep_solver_summaries) out.summary = summary.FullReport();
     return out;
   }

@@ -57,6 +57,25 @@ T dot3(const T* a, const T* b) {
 
 }  // namespace oddy_detail
 
+namespace oddy_detail {
+
+// Oddy residuals from the corner's edge vectors, det > 0 and cbrt(det)^-2 given.
+template <typename T>
+void oddy_from_frame(const T e[3][3], const T& scale, T* r) {
+  const T g11 = dot3(e[0], e[0]), g22 = dot3(e[1], e[1]), g33 = dot3(e[2], e[2]);
+  const T g12 = dot3(e[0], e[1]), g13 = dot3(e[0], e[2]), g23 = dot3(e[1], e[2]);
+  const T third_trace = (g11 + g22 + g33) / T(3.0);
+  const T d11 = g11 - third_trace, d22 = g22 - third_trace;
+  const double s2 = std::sqrt(2.0);
+  r[0] = T(s2) * g12 * scale;
+  r[1] = T(s2) * g13 * scale;
+  r[2] = T(s2) * g23 * scale;
+  r[3] = (d11 - d22) * T(1.0 / s2) * scale;
+  r[4] = (d11 + d22) * T(std::sqrt(1.5)) * scale;
+}
+
+}  // namespace oddy_detail
+
 // Oddy residuals (5) of one corner; false where det <= 0. See the header comment.
 template <typename T>
 bool oddy_corner_residual(const T* c, const T* n1, const T* n2, const T* n3, T* r) {
@@ -64,20 +83,8 @@ bool oddy_corner_residual(const T* c, const T* n1, const T* n2, const T* n3, T* 
   T e[3][3];
   const T det = oddy_detail::corner_frame(c, n1, n2, n3, e);
   if (!(det > T(0.0))) return false;
-  const T g11 = oddy_detail::dot3(e[0], e[0]), g22 = oddy_detail::dot3(e[1], e[1]),
-          g33 = oddy_detail::dot3(e[2], e[2]);
-  const T g12 = oddy_detail::dot3(e[0], e[1]), g13 = oddy_detail::dot3(e[0], e[2]),
-          g23 = oddy_detail::dot3(e[1], e[2]);
-  const T third_trace = (g11 + g22 + g33) / T(3.0);
-  const T d11 = g11 - third_trace, d22 = g22 - third_trace;
   const T cr = cbrt(det);
-  const T scale = T(1.0) / (cr * cr);
-  const double s2 = std::sqrt(2.0);
-  r[0] = T(s2) * g12 * scale;
-  r[1] = T(s2) * g13 * scale;
-  r[2] = T(s2) * g23 * scale;
-  r[3] = (d11 - d22) * T(1.0 / s2) * scale;
-  r[4] = (d11 + d22) * T(std::sqrt(1.5)) * scale;
+  oddy_detail::oddy_from_frame(e, T(1.0) / (cr * cr), r);
   return true;
 }
 
@@ -145,12 +152,12 @@ inline bool oddy_corner_residual_and_derivatives(const double* c, const double* 
   double e[3][3];
   const double det = oddy_detail::corner_frame(c, n1, n2, n3, e);
   if (!(det > 0.0)) return false;
-  if (!oddy_corner_residual(c, n1, n2, n3, r)) return false;
+  const double cr = std::cbrt(det);
+  const double s = 1.0 / (cr * cr);
+  oddy_detail::oddy_from_frame(e, s, r);
   if (!d) return true;
   double cof[3][3];
   oddy_detail::cofactors(e, cof);
-  const double cr = std::cbrt(det);
-  const double s = 1.0 / (cr * cr);
   const double s2 = std::sqrt(2.0) * s, s6 = 2.0 / std::sqrt(6.0) * s;
   for (int m = 0; m < kOddyResiduals; ++m)
     for (int k = 0; k < 3; ++k)

@@ -89,6 +89,13 @@ struct SmoothingOptions {
   double tolerance_relative = 1e-3;
   int max_iterations_per_step = 100;  // Ceres iterations per minimisation (local: sweeps per step)
   double function_tolerance = 1e-5;   // Ceres: stop when |d psi| / psi falls below this
+  // Global method, metric phase: once an iteration lowers psi by less than this fraction, keep the
+  // iterate with the best smallest scaled Jacobian and stop 10 iterations after its last gain
+  // (smoothing_detail::TailRule); 0: off. Measured on the crank shaft at 92 cells (98.5k hexes): at
+  // function_tolerance alone the first metric step ran into its 100-iteration limit, a tail that
+  // lowered psi by 0.2 % and not the worst hex. A plain tolerance of 1e-4 instead cost quality on
+  // small cases whose worst hex swings from iterate to iterate (torus 0.395 -> 0.333).
+  double tail_function_tolerance = 1e-4;
   int max_linear_iterations = 500;    // CGNR: conjugate-gradient iterations per trust-region step
   double max_seconds_per_step = 600.0;  // Ceres wall-time limit of one minimisation
   // Untangling: delta = L^3 sqrt(eps (eps - s)), s the smallest corner determinant (in L^3), as in
@@ -142,6 +149,7 @@ struct SmoothingStepReport {
   int inverted_hexes = 0;             // hexes with a corner or the centre determinant <= 0 (Verdict Jacobian <= 0)
   int iterations = 0;                 // minimiser iterations (local: sweeps; Laplacian: iterations)
   int untangle_rounds = 0;            // regularised minimisations in this step
+  int guarded_continuations = 0;      // 1 if the step went on at guarded_function_tolerance
   int grown_layers = 0;               // hex layers freed around a remaining tangle (untangle_grow_layers)
   double time_seconds = 0.0;
   std::string termination;  // Ceres termination type(s) as text, e.g. "CONVERGENCE"

@@ -47,6 +47,8 @@ bool hex_inverted(const HexMesh& mesh, const Hex& h);
 // Smallest corner determinant over setup.corners and centre determinant over setup.hexes, in
 // units of L^3 (+inf if there are none).
 double min_corner_det_relative(const HexMesh& mesh, const Setup& setup);
+// Smallest Verdict scaled Jacobian over setup.hexes (+inf if none).
+double min_scaled_jacobian_in(const HexMesh& mesh, const Setup& setup);
 
 struct Measures {
   double objective = 0.0;  // pure metric summed over setup.corners (inf if one is undefined)
@@ -63,6 +65,39 @@ Measures measure(const HexMesh& mesh, const Domain& domain, const Setup& setup, 
 // fd_step (Y is treated as the closest point, so only its derivative is approximated).
 void penalty_residual(const Domain& domain, const NodeConstraint& c, const double* x, double w, double fd_step,
                       double* residual, double* jacobian);
+
+// When the pure phase of the global method may stop, and which iterate it keeps. The tail begins
+// at the first successful iteration that lowers psi by less than `tolerance` of it. There psi
+// hardly moves but the smallest scaled Jacobian still swings from iterate to iterate (torus:
+// 0.25 ... 0.40 over the last 30 iterations), so the iterate with the best smallest scaled
+// Jacobian is kept, and the minimisation ends kPatience iterations after the last gain of kGain.
+class TailRule {
+ public:
+  static constexpr double kGain = 1e-3;
+  static constexpr int kPatience = 10;
+  explicit TailRule(double tolerance) : tolerance_(tolerance) {}
+  // After each successful iteration; true once in the tail (never with tolerance 0).
+  bool in_tail(double cost, double cost_change) {
+    if (tolerance_ > 0.0 && cost_change < tolerance_ * cost) started_ = true;
+    return started_;
+  }
+  // In the tail: the iterate's smallest scaled Jacobian; true if it is the new best (keep it).
+  bool record(int iteration, double worst) {
+    if (best_at_ >= 0 && !(worst > best_ + kGain)) return false;
+    best_ = worst;
+    best_at_ = iteration;
+    return true;
+  }
+  bool stop(int iteration) const { return best_at_ >= 0 && iteration - best_at_ >= kPatience; }
+  bool has_best() const { return best_at_ >= 0; }
+  double best() const { return best_; }
+
+ private:
+  double tolerance_;
+  bool started_ = false;
+  double best_ = 0.0;
+  int best_at_ = -1;
+};
 
 // One minimisation of psi at fixed xi and delta (delta > 0: regularised untangling objective).
 struct SolveOutcome {

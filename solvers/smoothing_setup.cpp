@@ -191,6 +191,12 @@ int free_around_inverted(const HexMesh& mesh, Setup& s) {
   return added;
 }
 
+double min_scaled_jacobian_in(const HexMesh& mesh, const Setup& setup) {
+  double m = std::numeric_limits<double>::infinity();
+  for (int h : setup.hexes) m = std::min(m, hex_scaled_jacobian(hex_corners(mesh, h)));
+  return m;
+}
+
 double min_corner_det_relative(const HexMesh& mesh, const Setup& setup) {
   double m = std::numeric_limits<double>::infinity();
   for (const auto& c : setup.corners) m = std::min(m, corner_det(mesh, c));

@@ -99,6 +99,10 @@ std::vector<OptionSpec> make_specs() {
         o.smoothing_overrides.max_iterations_per_step =
             static_cast<int>(parse_integer_option("max-iterations", s, 1, 100000));
       });
+  add("function-tolerance", "REL", "stop a minimisation when the objective's relative decrease falls below this",
+      [](PipelineOptions& o, const std::string& s) {
+        o.smoothing_overrides.function_tolerance = parse_number_option("function-tolerance", s, 0.0, 1.0);
+      });
   add("free-layers", "N", "optimise nodes within this many hex layers of the boundary (the rest are kept)",
       [](PipelineOptions& o, const std::string& s) {
         o.smoothing_overrides.free_layers = static_cast<int>(parse_integer_option("free-layers", s, 0, 1000000));

@@ -33,6 +33,7 @@ struct SmoothingOverrides {
   std::optional<double> untangle_penalty_xi;
   std::optional<int> penalty_steps;
   std::optional<int> max_iterations_per_step;
+  std::optional<double> function_tolerance;
   std::optional<int> free_layers;
   std::optional<double> tolerance_relative;
 };

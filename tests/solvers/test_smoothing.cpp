@@ -363,6 +363,7 @@ TEST(SmoothingOptions, InvalidValuesAreRejected) {
   bad([](SmoothingOptions& o) { o.laplacian_relaxation = 1.5; });
   bad([](SmoothingOptions& o) { o.untangle_epsilon_retry_relative = 0.0; });
   bad([](SmoothingOptions& o) { o.untangle_iterations_per_round = 0; });
+  bad([](SmoothingOptions& o) { o.tail_function_tolerance = -1e-4; });
   bad([](SmoothingOptions& o) {
     o.minimizer = SmoothingMinimizer::Dogleg;
     o.linear_solver = SmoothingLinearSolver::Cgnr;
@@ -451,4 +452,22 @@ TEST(Smoothing, AStalledUntanglingStopsEarlyAndSaysSo) {
   EXPECT_EQ(r.inverted_hexes, 1);
   EXPECT_EQ(r.steps.size(), 2u);  // steps 0 and 1 both leave the 1 inverted hex it started with
   EXPECT_NE(r.reason.find("untangling stalled"), std::string::npos) << r.reason;
+}
+
+TEST(SmoothingTail, KeepsTheIterateWithTheBestWorstHexAndStopsAfterThePatience) {
+  using smoothing_detail::TailRule;
+  TailRule rule(1e-4);
+  EXPECT_FALSE(rule.in_tail(100.0, 1.0));    // a 1 % decrease: not yet the tail
+  EXPECT_FALSE(rule.has_best());
+  EXPECT_TRUE(rule.in_tail(100.0, 0.005));   // 5e-5 of psi: the tail begins
+  EXPECT_TRUE(rule.in_tail(100.0, 1.0));     // and lasts, even after a larger decrease
+  EXPECT_TRUE(rule.record(10, 0.25));        // the first tail iterate is kept
+  EXPECT_TRUE(rule.record(11, 0.35));        // a better worst hex replaces it
+  EXPECT_FALSE(rule.record(12, 0.3505));     // within kGain of the best: not a gain
+  EXPECT_FALSE(rule.record(13, 0.20));       // worse: the 0.35 iterate stays the one to restore
+  EXPECT_DOUBLE_EQ(rule.best(), 0.35);
+  EXPECT_FALSE(rule.stop(11 + TailRule::kPatience - 1));
+  EXPECT_TRUE(rule.stop(11 + TailRule::kPatience));
+  TailRule off(0.0);
+  EXPECT_FALSE(off.in_tail(100.0, 0.0));     // tolerance 0: never a tail, Ceres decides alone
 }
