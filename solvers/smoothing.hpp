@@ -149,7 +149,6 @@ struct SmoothingStepReport {
   int inverted_hexes = 0;             // hexes with a corner or the centre determinant <= 0 (Verdict Jacobian <= 0)
   int iterations = 0;                 // minimiser iterations (local: sweeps; Laplacian: iterations)
   int untangle_rounds = 0;            // regularised minimisations in this step
-  int guarded_continuations = 0;      // 1 if the step went on at guarded_function_tolerance
   int grown_layers = 0;               // hex layers freed around a remaining tangle (untangle_grow_layers)
   double time_seconds = 0.0;
   std::string termination;  // Ceres termination type(s) as text, e.g. "CONVERGENCE"

@@ -77,7 +77,6 @@ json smoothing_json(const SmoothingReport& s) {
     steps.push_back({{"step", st.step},
                      {"xi", st.xi},
                      {"untangle_xi", st.untangle_xi},
-                     {"guarded_continuations", st.guarded_continuations},
                      {"objective_kind", st.objective_kind},
                      {"objective", st.objective},
                      {"max_violation_relative", st.max_violation_relative},
