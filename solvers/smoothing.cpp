@@ -167,7 +167,8 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   auto on_iteration = [&](int it) {
     const double f = (step_now + std::min(1.0, it / double(options.max_iterations_per_step))) / options.penalty_steps;
     reported = std::max(reported, std::min(f, (step_now + 1.0) / options.penalty_steps));
-    report_progress(progress, "smoothing", reported, {});
+    // The fraction assumes the whole schedule (most runs converge in 2 of 8 steps): say where it is.
+    report_progress(progress, "smoothing", reported, format("penalty step %.0f, iteration %.0f", step_now, it));
   };
   std::unique_ptr<StepSolver> solver;
   auto build_solver = [&] {
