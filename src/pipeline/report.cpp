@@ -90,6 +90,7 @@ json smoothing_json(const SmoothingReport& s) {
   return {{"converged", s.converged},
           {"reason", s.reason},
           {"free_nodes", s.free_nodes},
+          {"residual_blocks", s.residual_blocks},
           {"constrained_nodes", s.constrained_nodes},
           {"max_violation_relative", s.max_violation_relative},
           {"mean_violation_relative", s.mean_violation_relative},
