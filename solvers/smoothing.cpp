@@ -190,11 +190,23 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   if (options.method == SmoothingMethod::Global && options.untangle_local_layers > 0 &&
       min_corner_det_relative(mesh, setup) <= 0.0) {
     const auto t_local = Clock::now();
-    const Setup local = local_untangle_setup(mesh, setup, options.untangle_local_layers);
-    report.local_untangle_free_nodes = static_cast<int>(local.free_nodes.size());
-    auto local_solver = make_global_solver(mesh, domain, local, options);
+    // Rebuilt round by round around what is still inverted once that has at least halved: the flat
+    // pillow of bench_smoothing goes 11,502 -> 4 -> 1 -> 1 -> 0 inverted hexes, and rounds 2-4 ran
+    // over the first round's problem, nearly every free node (26.7 s for 103k hexes).
+    Setup local;
+    std::unique_ptr<StepSolver> local_solver;
+    int built_for = 0;  // inverted hexes when the local problem was built
     UntangleEpsilon eps(options);
     for (int round = 0; round < options.untangle_max_rounds; ++round) {
+      if (min_corner_det_relative(mesh, setup) > 0.0) break;
+      const int inverted = inverted_hexes_in(mesh, setup);
+      if (!local_solver || 2 * inverted <= built_for) {
+        local_solver.reset();  // it refers to local
+        local = local_untangle_setup(mesh, setup, options.untangle_local_layers);
+        local_solver = make_global_solver(mesh, domain, local, options);
+        built_for = inverted;
+        report.local_untangle_free_nodes = std::max(report.local_untangle_free_nodes, static_cast<int>(local.free_nodes.size()));
+      }
       const double smallest = min_corner_det_relative(mesh, local);
       if (smallest > 0.0) break;
       report.local_untangle_iterations +=

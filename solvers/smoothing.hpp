@@ -173,7 +173,7 @@ struct SmoothingReport {
   int initial_inverted_hexes = 0;
   // The local untangling before the first step (untangle_local_layers; 0 when off or not needed);
   // its rounds, iterations and time are also counted in steps[0].
-  int local_untangle_free_nodes = 0;
+  int local_untangle_free_nodes = 0;  // of its largest problem (rebuilt smaller as the tangle shrinks)
   int local_untangle_rounds = 0;
   int local_untangle_iterations = 0;
   double local_untangle_seconds = 0.0;
