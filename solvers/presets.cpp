@@ -134,6 +134,7 @@ void validate(const SmoothingOptions& o) {
   require(o.max_linear_iterations >= 1, "max_linear_iterations", "must be >= 1");
   require(std::isfinite(o.function_tolerance) && o.function_tolerance >= 0.0, "function_tolerance",
           "must be finite and >= 0");
+  require(o.max_corners_per_problem >= 0, "max_corners_per_problem", "must be >= 0 (0: one problem)");
   require(std::isfinite(o.tail_function_tolerance) && o.tail_function_tolerance >= 0.0,
           "tail_function_tolerance", "must be finite and >= 0");
   require(finite_positive(o.max_seconds_per_step), "max_seconds_per_step", "must be finite and > 0");

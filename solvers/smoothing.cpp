@@ -142,12 +142,43 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   return smooth_mesh(mesh, domain, options, progress, {});
 }
 
-SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
-                            const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
-  validate(options);
-  if (!keep_fixed.empty() && keep_fixed.size() != mesh.positions.size())
-    throw InvariantError("smoothing: keep_fixed has " + std::to_string(keep_fixed.size()) + " entries for " +
-                         std::to_string(mesh.positions.size()) + " nodes");
+namespace {
+
+// Scattered tangles first on their own small problem (global method): an LM iteration over every
+// free node costs the same whether one hex or a thousand are inverted. Counts go to report.
+void untangle_locally(HexMesh& mesh, const Domain& domain, const Setup& setup, const SmoothingOptions& options,
+                      SmoothingReport& report) {
+  if (options.untangle_local_layers <= 0 || min_corner_det_relative(mesh, setup) > 0.0) return;
+  const auto t_local = Clock::now();
+  // Rebuilt round by round around what is still inverted once that has at least halved: the flat
+  // pillow of bench_smoothing goes 11,502 -> 4 -> 1 -> 1 -> 0 inverted hexes, and rounds 2-4 ran
+  // over the first round's problem, nearly every free node (26.7 s for 103k hexes).
+  Setup local;
+  std::unique_ptr<StepSolver> local_solver;
+  int built_for = 0;  // inverted hexes when the local problem was built
+  UntangleEpsilon eps(options);
+  for (int round = 0; round < options.untangle_max_rounds; ++round) {
+    if (min_corner_det_relative(mesh, setup) > 0.0) break;
+    const int inverted = inverted_hexes_in(mesh, setup);
+    if (!local_solver || 2 * inverted <= built_for) {
+      local_solver.reset();  // it refers to local
+      local = local_untangle_setup(mesh, setup, options.untangle_local_layers);
+      local_solver = make_global_solver(mesh, domain, local, options);
+      built_for = inverted;
+      report.local_untangle_free_nodes = std::max(report.local_untangle_free_nodes, static_cast<int>(local.free_nodes.size()));
+    }
+    const double smallest = min_corner_det_relative(mesh, local);
+    if (smallest > 0.0) break;
+    report.local_untangle_iterations +=
+        untangle_round(*local_solver, mesh, local, eps, options.untangle_penalty_xi, smallest).iterations;
+    ++report.local_untangle_rounds;
+  }
+  report.local_untangle_seconds += seconds_since(t_local);
+}
+
+// One smoothing problem over the nodes make_setup() frees (options validated, keep_fixed checked).
+SmoothingReport smooth_one_problem(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                                   const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
   const auto t_start = Clock::now();
   SmoothingReport report;
   Setup setup = make_setup(mesh, domain, options, keep_fixed);
@@ -185,36 +216,7 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   build_solver();
   int grow_budget = options.untangle_grow_layers;
 
-  // Scattered tangles first on their own small problem (global method): an LM iteration over
-  // every free node costs the same whether one hex or a thousand are inverted.
-  if (options.method == SmoothingMethod::Global && options.untangle_local_layers > 0 &&
-      min_corner_det_relative(mesh, setup) <= 0.0) {
-    const auto t_local = Clock::now();
-    // Rebuilt round by round around what is still inverted once that has at least halved: the flat
-    // pillow of bench_smoothing goes 11,502 -> 4 -> 1 -> 1 -> 0 inverted hexes, and rounds 2-4 ran
-    // over the first round's problem, nearly every free node (26.7 s for 103k hexes).
-    Setup local;
-    std::unique_ptr<StepSolver> local_solver;
-    int built_for = 0;  // inverted hexes when the local problem was built
-    UntangleEpsilon eps(options);
-    for (int round = 0; round < options.untangle_max_rounds; ++round) {
-      if (min_corner_det_relative(mesh, setup) > 0.0) break;
-      const int inverted = inverted_hexes_in(mesh, setup);
-      if (!local_solver || 2 * inverted <= built_for) {
-        local_solver.reset();  // it refers to local
-        local = local_untangle_setup(mesh, setup, options.untangle_local_layers);
-        local_solver = make_global_solver(mesh, domain, local, options);
-        built_for = inverted;
-        report.local_untangle_free_nodes = std::max(report.local_untangle_free_nodes, static_cast<int>(local.free_nodes.size()));
-      }
-      const double smallest = min_corner_det_relative(mesh, local);
-      if (smallest > 0.0) break;
-      report.local_untangle_iterations +=
-          untangle_round(*local_solver, mesh, local, eps, options.untangle_penalty_xi, smallest).iterations;
-      ++report.local_untangle_rounds;
-    }
-    report.local_untangle_seconds = seconds_since(t_local);
-  }
+  if (options.method == SmoothingMethod::Global) untangle_locally(mesh, domain, setup, options, report);
 
   Measures last = initial;
   int fewest_inverted = initial.inverted_hexes, stalled_steps = 0;
@@ -315,6 +317,126 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
   report.inverted_hexes = last.inverted_hexes;
   report.time_seconds = seconds_since(t_start);
   return report;
+}
+
+// Slab k of each free node of `full`: free nodes sorted along the longest axis of their bounding
+// box, cut into `parts` runs of equal length; -1 for the other nodes.
+std::vector<int> slabs_of(const HexMesh& mesh, const Setup& full, int parts) {
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (int v : full.free_nodes) lo = lo.cwiseMin(mesh.positions[v]), hi = hi.cwiseMax(mesh.positions[v]);
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  std::vector<int> order = full.free_nodes;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const double pa = mesh.positions[a][axis], pb = mesh.positions[b][axis];
+    return pa < pb || (pa == pb && a < b);
+  });
+  std::vector<int> slab(mesh.node_count(), -1);
+  const size_t n = order.size();
+  for (size_t i = 0; i < n; ++i) slab[order[i]] = static_cast<int>(i * static_cast<size_t>(parts) / n);
+  return slab;
+}
+
+// Smooths in parts: each slab with the others held, then each seam between two slabs (the nodes
+// within kSeamRings hex rings of both) with the rest held. Ceres' memory follows the largest pass.
+SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                                const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed,
+                                const Setup& full, int parts) {
+  constexpr int kSeamRings = 2;
+  const auto t_start = Clock::now();
+  const std::vector<int> slab = slabs_of(mesh, full, parts);
+  SmoothingReport total;
+  total.free_nodes = static_cast<int>(full.free_nodes.size());
+  total.constrained_nodes = static_cast<int>(full.constrained_nodes.size());
+  total.mean_edge_length_world = full.edge_length;
+  total.initial_inverted_hexes = measure(mesh, domain, full, options).inverted_hexes;
+  // Untangled on the whole first: a tangle across two slabs cannot be undone with one of them held.
+  untangle_locally(mesh, domain, full, options, total);
+  const int passes = 2 * parts - 1;
+  auto run = [&](int pass, const std::vector<std::uint8_t>& fixed) {
+    ProgressFn part_progress;
+    if (progress)
+      part_progress = [&, pass](std::string_view stage, double f, std::string_view detail) {
+        progress(stage, (pass + f) / passes,
+                 (pass < parts ? "part " + std::to_string(pass + 1) + " of " + std::to_string(parts)
+                               : "seam " + std::to_string(pass - parts + 1) + " of " + std::to_string(parts - 1)) +
+                     (detail.empty() ? "" : ": " + std::string(detail)));
+      };
+    const SmoothingReport r = smooth_one_problem(mesh, domain, options, part_progress, fixed);
+    for (SmoothingStepReport s : r.steps) {
+      s.pass = pass + 1;
+      total.steps.push_back(s);
+    }
+    total.residual_blocks = std::max(total.residual_blocks, r.residual_blocks);
+    total.snapped_nodes += r.snapped_nodes;
+    total.local_untangle_free_nodes = std::max(total.local_untangle_free_nodes, r.local_untangle_free_nodes);
+    total.local_untangle_rounds += r.local_untangle_rounds;
+    total.local_untangle_iterations += r.local_untangle_iterations;
+    total.local_untangle_seconds += r.local_untangle_seconds;
+    return r;
+  };
+  auto held = [&](auto&& free_here) {
+    std::vector<std::uint8_t> fixed(mesh.node_count(), 1);
+    for (int v = 0; v < mesh.node_count(); ++v)
+      fixed[v] = (!keep_fixed.empty() && keep_fixed[v]) || !free_here(v) ? 1 : 0;
+    return fixed;
+  };
+  std::string last_reason;
+  for (int k = 0; k < parts; ++k) last_reason = run(k, held([&](int v) { return slab[v] == k; })).reason;
+  // Seam k | k+1: the free nodes of hexes with nodes in both slabs, and kSeamRings more rings.
+  for (int k = 0; k + 1 < parts; ++k) {
+    std::vector<std::uint8_t> seam(mesh.node_count(), 0);
+    for (const Hex& h : mesh.hexes) {
+      bool left = false, right = false;
+      for (int v : h) left = left || slab[v] == k, right = right || slab[v] == k + 1;
+      if (left && right)
+        for (int v : h) seam[v] = 1;
+    }
+    for (int ring = 0; ring < kSeamRings; ++ring) {
+      std::vector<std::uint8_t> next = seam;
+      for (const Hex& h : mesh.hexes) {
+        bool touches = false;
+        for (int v : h) touches = touches || seam[v];
+        if (touches)
+          for (int v : h) next[v] = 1;
+      }
+      seam.swap(next);
+    }
+    last_reason = run(parts + k, held([&](int v) { return slab[v] >= 0 && seam[v]; })).reason;
+  }
+
+  const Measures m = measure(mesh, domain, full, options);
+  total.max_violation_relative = m.max_violation_relative;
+  total.mean_violation_relative = m.mean_violation_relative;
+  total.min_scaled_jacobian = m.min_scaled_jacobian;
+  total.mean_scaled_jacobian = m.mean_scaled_jacobian;
+  total.inverted_hexes = m.inverted_hexes;
+  total.converged = m.inverted_hexes == 0 && m.max_violation_relative <= options.tolerance_relative;
+  total.reason = "smoothed in " + std::to_string(parts) + " parts and their seams (max_corners_per_problem " +
+                 std::to_string(options.max_corners_per_problem) + "); " +
+                 (total.converged ? format("constraints within %.3g L and no inverted hex", options.tolerance_relative)
+                                  : format("max violation %.3g L, %.0f inverted hexes", m.max_violation_relative,
+                                           m.inverted_hexes)) +
+                 "; last seam: " + last_reason;
+  total.time_seconds = seconds_since(t_start);
+  return total;
+}
+
+}  // namespace
+
+SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                            const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
+  validate(options);
+  if (!keep_fixed.empty() && keep_fixed.size() != mesh.positions.size())
+    throw InvariantError("smoothing: keep_fixed has " + std::to_string(keep_fixed.size()) + " entries for " +
+                         std::to_string(mesh.positions.size()) + " nodes");
+  if (options.method == SmoothingMethod::Global && options.max_corners_per_problem > 0 && !mesh.hexes.empty()) {
+    const Setup full = make_setup(mesh, domain, options, keep_fixed);
+    const long corners = static_cast<long>(full.corners.size());
+    const int parts = static_cast<int>((corners + options.max_corners_per_problem - 1) / options.max_corners_per_problem);
+    if (parts > 1) return smooth_in_parts(mesh, domain, options, progress, keep_fixed, full, parts);
+  }
+  return smooth_one_problem(mesh, domain, options, progress, keep_fixed);
 }
 
 }  // namespace hf

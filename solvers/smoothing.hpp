@@ -116,6 +116,13 @@ struct SmoothingOptions {
   // within this many hex layers of an inverted hex (the rest kept); whatever stays tangled is
   // then untangled on the whole problem as before. 0: off.
   int untangle_local_layers = 3;
+  // Global method: a problem with more hex corners than this is smoothed in parts, each slab (along
+  // the longest axis of the free nodes) with the others held, then each seam between two slabs; the
+  // untangling runs on the whole first. Ceres needs about 0.7 KB per corner block. Measured on the
+  // crank shaft at 92 cells (98,541 hexes, 265k corners): one problem 316 MB peak, min SJ 0.172;
+  // parts of 100k / 70k / 40k corners 192 / 183 / 165 MB, min SJ 0.170 / 0.171 / 0.167, time
+  // within the noise of the loaded machine. 0: always one problem.
+  long max_corners_per_problem = 50000;
   // After convergence, put every constrained node exactly on its target unless that inverts a hex.
   bool snap_to_targets = true;
   bool keep_solver_summaries = false;  // copy Ceres' FullReport() of every minimisation into the report
@@ -134,6 +141,7 @@ std::vector<std::string> smoothing_preset_names();
 // One penalty step. Distances relative to L (SmoothingReport::mean_edge_length_world).
 struct SmoothingStepReport {
   int step = 0;
+  int pass = 0;  // smoothed in parts (max_corners_per_problem): 1..parts the slabs, then the seams; 0: one problem
   double xi = 0.0;  // penalty constant of this step (0 for the Laplacian method, which projects)
   double untangle_xi = 0.0;  // penalty constant of its untangling rounds (0: none)
   // What was minimised: "oddy" / "condition" (pure metric), "untangle+oddy" / "untangle+condition"

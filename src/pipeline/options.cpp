@@ -103,6 +103,10 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.smoothing_overrides.function_tolerance = parse_number_option("function-tolerance", s, 0.0, 1.0);
       });
+  add("max-corners-per-problem", "N", "smooth in parts of at most this many hex corners each, then their seams (0: one problem)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.smoothing_overrides.max_corners_per_problem = parse_integer_option("max-corners-per-problem", s, 0, 1000000000);
+      });
   add("free-layers", "N", "optimise nodes within this many hex layers of the boundary (the rest are kept)",
       [](PipelineOptions& o, const std::string& s) {
         o.smoothing_overrides.free_layers = static_cast<int>(parse_integer_option("free-layers", s, 0, 1000000));

@@ -72,6 +72,7 @@ PipelineOptions resolve_options(PipelineOptions o) {
   if (x.penalty_steps) o.smoothing.penalty_steps = *x.penalty_steps;
   if (x.max_iterations_per_step) o.smoothing.max_iterations_per_step = *x.max_iterations_per_step;
   if (x.function_tolerance) o.smoothing.function_tolerance = *x.function_tolerance;
+  if (x.max_corners_per_problem) o.smoothing.max_corners_per_problem = *x.max_corners_per_problem;
   if (x.free_layers) o.smoothing.free_layers = *x.free_layers;
   if (x.tolerance_relative) o.smoothing.tolerance_relative = *x.tolerance_relative;
   const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

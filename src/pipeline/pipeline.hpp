@@ -34,6 +34,7 @@ struct SmoothingOverrides {
   std::optional<int> penalty_steps;
   std::optional<int> max_iterations_per_step;
   std::optional<double> function_tolerance;
+  std::optional<long> max_corners_per_problem;
   std::optional<int> free_layers;
   std::optional<double> tolerance_relative;
 };

@@ -75,6 +75,7 @@ json smoothing_json(const SmoothingReport& s) {
   json steps = json::array();
   for (const auto& st : s.steps)
     steps.push_back({{"step", st.step},
+                     {"pass", st.pass},
                      {"xi", st.xi},
                      {"untangle_xi", st.untangle_xi},
                      {"objective_kind", st.objective_kind},

@@ -364,6 +364,7 @@ TEST(SmoothingOptions, InvalidValuesAreRejected) {
   bad([](SmoothingOptions& o) { o.untangle_epsilon_retry_relative = 0.0; });
   bad([](SmoothingOptions& o) { o.untangle_iterations_per_round = 0; });
   bad([](SmoothingOptions& o) { o.tail_function_tolerance = -1e-4; });
+  bad([](SmoothingOptions& o) { o.max_corners_per_problem = -1; });
   bad([](SmoothingOptions& o) {
     o.minimizer = SmoothingMinimizer::Dogleg;
     o.linear_solver = SmoothingLinearSolver::Cgnr;
@@ -470,4 +471,28 @@ TEST(SmoothingTail, KeepsTheIterateWithTheBestWorstHexAndStopsAfterThePatience) 
   EXPECT_TRUE(rule.stop(11 + TailRule::kPatience));
   TailRule off(0.0);
   EXPECT_FALSE(off.in_tail(100.0, 0.0));     // tolerance 0: never a tail, Ceres decides alone
+}
+
+TEST(Smoothing, APartitionedProblemEndsValidOnTheBoxAndUsesSmallerProblems) {
+  HexMesh whole = test::pillowed_block(4), parted = whole;
+  const auto box = test::pillowed_block_domain(4);
+  SmoothingOptions o;
+  o.max_corners_per_problem = 0;
+  const SmoothingReport one = smooth_mesh(whole, box, o);
+  ASSERT_TRUE(one.converged) << one.reason;
+  const long corners = one.residual_blocks - one.constrained_nodes;
+  o.max_corners_per_problem = corners / 3 + 1;  // three slabs, two seams
+  const SmoothingReport r = smooth_mesh(parted, box, o);
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_NE(r.reason.find("3 parts"), std::string::npos) << r.reason;
+  EXPECT_GT(r.initial_inverted_hexes, 0);  // the flat pillow: untangled on the whole first
+  EXPECT_EQ(inverted_hexes(parted), 0);
+  EXPECT_LT(r.residual_blocks, one.residual_blocks);
+  EXPECT_EQ(r.free_nodes, one.free_nodes);
+  EXPECT_GT(r.min_scaled_jacobian, 0.3);
+  EXPECT_LE(max_violation(parted, box) / r.mean_edge_length_world, o.tolerance_relative);
+  for (int v = 0; v < parted.node_count(); ++v)
+    if (parted.constraints[v].role == NodeRole::Junction) {
+      EXPECT_LT((parted.positions[v] - box.junction_position(parted.constraints[v].id)).norm(), 1e-9) << "node " << v;
+    }
 }
