@@ -342,7 +342,7 @@ std::vector<int> slabs_of(const HexMesh& mesh, const Setup& full, int parts) {
 SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
                                 const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed,
                                 const Setup& full, int parts) {
-  constexpr int kSeamRings = 2;
+  constexpr int kSeamRings = 2, kSlabPenaltySteps = 2;
   const auto t_start = Clock::now();
   const std::vector<int> slab = slabs_of(mesh, full, parts);
   SmoothingReport total;
@@ -353,7 +353,7 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
   // Untangled on the whole first: a tangle across two slabs cannot be undone with one of them held.
   untangle_locally(mesh, domain, full, options, total);
   const int passes = 2 * parts - 1;
-  auto run = [&](int pass, const std::vector<std::uint8_t>& fixed) {
+  auto run = [&](int pass, const SmoothingOptions& pass_options, const std::vector<std::uint8_t>& fixed) {
     ProgressFn part_progress;
     if (progress)
       part_progress = [&, pass](std::string_view stage, double f, std::string_view detail) {
@@ -362,7 +362,7 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
                                : "seam " + std::to_string(pass - parts + 1) + " of " + std::to_string(parts - 1)) +
                      (detail.empty() ? "" : ": " + std::string(detail)));
       };
-    const SmoothingReport r = smooth_one_problem(mesh, domain, options, part_progress, fixed);
+    const SmoothingReport r = smooth_one_problem(mesh, domain, pass_options, part_progress, fixed);
     for (SmoothingStepReport s : r.steps) {
       s.pass = pass + 1;
       total.steps.push_back(s);
@@ -381,11 +381,10 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
       fixed[v] = (!keep_fixed.empty() && keep_fixed[v]) || !free_here(v) ? 1 : 0;
     return fixed;
   };
-  std::string last_reason;
-  for (int k = 0; k < parts; ++k) last_reason = run(k, held([&](int v) { return slab[v] == k; })).reason;
   // Seam k | k+1: the free nodes of hexes with nodes in both slabs, and kSeamRings more rings.
+  std::vector<std::vector<std::uint8_t>> seams(parts - 1, std::vector<std::uint8_t>(mesh.node_count(), 0));
   for (int k = 0; k + 1 < parts; ++k) {
-    std::vector<std::uint8_t> seam(mesh.node_count(), 0);
+    std::vector<std::uint8_t>& seam = seams[k];
     for (const Hex& h : mesh.hexes) {
       bool left = false, right = false;
       for (int v : h) left = left || slab[v] == k, right = right || slab[v] == k + 1;
@@ -402,16 +401,29 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
       }
       seam.swap(next);
     }
-    last_reason = run(parts + k, held([&](int v) { return slab[v] >= 0 && seam[v]; })).reason;
   }
+  // A slab pass gets kSlabPenaltySteps: next to a held slab a boundary node may have no valid way to
+  // its target (crank at 80 cells: one slab ran all 8 steps, xi up to 3e19), and its seam pass,
+  // with both sides free, finishes it.
+  SmoothingOptions slab_options = options;
+  slab_options.penalty_steps = std::min(options.penalty_steps, kSlabPenaltySteps);
+  std::string last_reason;
+  for (int k = 0; k < parts; ++k) last_reason = run(k, slab_options, held([&](int v) { return slab[v] == k; })).reason;
+  for (int k = 0; k + 1 < parts; ++k)
+    last_reason = run(parts + k, options, held([&](int v) { return slab[v] >= 0 && seams[k][v]; })).reason;
 
-  const Measures m = measure(mesh, domain, full, options);
+  Measures m = measure(mesh, domain, full, options);
+  total.converged = m.inverted_hexes == 0 && m.max_violation_relative <= options.tolerance_relative;
+  // A slab pass that ended within tolerance but not converged left its nodes unsnapped.
+  if (total.converged && options.snap_to_targets) {
+    total.snapped_nodes += snap_to_targets(mesh, domain, full);
+    m = measure(mesh, domain, full, options);
+  }
   total.max_violation_relative = m.max_violation_relative;
   total.mean_violation_relative = m.mean_violation_relative;
   total.min_scaled_jacobian = m.min_scaled_jacobian;
   total.mean_scaled_jacobian = m.mean_scaled_jacobian;
   total.inverted_hexes = m.inverted_hexes;
-  total.converged = m.inverted_hexes == 0 && m.max_violation_relative <= options.tolerance_relative;
   total.reason = "smoothed in " + std::to_string(parts) + " parts and their seams (max_corners_per_problem " +
                  std::to_string(options.max_corners_per_problem) + "); " +
                  (total.converged ? format("constraints within %.3g L and no inverted hex", options.tolerance_relative)
