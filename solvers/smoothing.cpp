@@ -30,6 +30,20 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
   return buf;
 }
 
+// Marks every node of a hex that has a marked node, `rings` times.
+void grow_by_hex_rings(const HexMesh& mesh, std::vector<std::uint8_t>& marked, int rings) {
+  for (int r = 0; r < rings; ++r) {
+    std::vector<std::uint8_t> next = marked;
+    for (const Hex& h : mesh.hexes) {
+      bool touches = false;
+      for (int v : h) touches = touches || marked[v];
+      if (touches)
+        for (int v : h) next[v] = 1;
+    }
+    marked.swap(next);
+  }
+}
+
 // The nodes within `layers` hex layers of an inverted hex that `full` frees, and the constrained
 // ones among them: a small problem for untangling a few scattered tangles.
 Setup local_untangle_setup(const HexMesh& mesh, const Setup& full, int layers) {
@@ -37,16 +51,7 @@ Setup local_untangle_setup(const HexMesh& mesh, const Setup& full, int layers) {
   for (const Hex& h : mesh.hexes)
     if (hex_inverted(mesh, h))
       for (int v : h) near[v] = 1;
-  for (int l = 0; l < layers; ++l) {
-    std::vector<std::uint8_t> next = near;
-    for (const Hex& h : mesh.hexes) {
-      bool touches = false;
-      for (int v : h) touches = touches || near[v];
-      if (touches)
-        for (int v : h) next[v] = 1;
-    }
-    near.swap(next);
-  }
+  grow_by_hex_rings(mesh, near, layers);
   Setup local = full;
   for (int v = 0; v < mesh.node_count(); ++v) local.is_free[v] = full.is_free[v] && near[v];
   local.constrained_nodes.clear();
@@ -391,16 +396,7 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
       if (left && right)
         for (int v : h) seam[v] = 1;
     }
-    for (int ring = 0; ring < kSeamRings; ++ring) {
-      std::vector<std::uint8_t> next = seam;
-      for (const Hex& h : mesh.hexes) {
-        bool touches = false;
-        for (int v : h) touches = touches || seam[v];
-        if (touches)
-          for (int v : h) next[v] = 1;
-      }
-      seam.swap(next);
-    }
+    grow_by_hex_rings(mesh, seam, kSeamRings);
   }
   // A slab pass gets kSlabPenaltySteps: next to a held slab a boundary node may have no valid way to
   // its target (crank at 80 cells: one slab ran all 8 steps, xi up to 3e19), and its seam pass,
