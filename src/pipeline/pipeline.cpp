@@ -256,10 +256,7 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   CharacteristicNodes nodes = select_characteristic_nodes(primitive.mesh, *domain, surface, r.features, o.paths);
   r.path_report = nodes.report;
   clock.lap("characteristic nodes");
-  if (const std::string w = unresolved_curves_warning(r.path_report); !w.empty()) {
-    r.warnings.push_back(w);
-    report_progress(progress, "warning", 1.0, w);
-  }
+  if (const std::string w = unresolved_curves_warning(r.path_report); !w.empty()) r.warnings.push_back(w);
 
   // 4. Enveloping (checks its own invariants after each step).
   report_progress(progress, "envelope", 0.0);

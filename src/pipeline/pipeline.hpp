@@ -99,8 +99,8 @@ struct PipelineResult {
   SmoothingReport smoothing_report;
   RescueReport rescue;
   std::vector<std::string> refinements;  // one line per topology retry (refine_attempts)
-  // One line per condition the user should know about although meshing went on (also sent once
-  // through the progress callback as stage "warning"): curves left unresolved at this cell size.
+  // One line per condition the user should know about although meshing went on (the summary table
+  // and the JSON report carry them): curves left unresolved at this cell size.
   std::vector<std::string> warnings;
   HexMesh mesh;
   std::vector<CharacteristicPath> paths;
