@@ -19,8 +19,8 @@
 // A curve without a path (shorter than min_curve_length_cells, no chain of free edges, or a chain
 // that would end farther than max_path_distance_cells from it) is treated as absent at this
 // resolution (PathReport::unresolved): a junction keeps its node only if a curve with a path ends
-// there, and the nodes of a region that spans several patches joined by unresolved curves are tied
-// as unresolved_patch says, so nothing pins or pulls a node across a curve the mesh cannot follow.
+// there, so no junction node is pinned for a curve the mesh cannot follow; the nodes of a region
+// that spans several patches joined by unresolved curves are tied as unresolved_patch says.
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -65,9 +65,10 @@ struct PathOptions {
   double min_curve_length_cells = 0.5;
   // What nodes of a region crossed by unresolved curves are tied to (nodes next to a path keep the
   // region's patch in every case).
-  // Any by default: Closest, judged from the primitive mesh a cell inside, pulls outer nodes to the
-  // rim of the wrong patch (stepped_shaft min SJ 0.21 -> 0.0005); Region pulls them across the curve.
-  UnresolvedPatch unresolved_patch = UnresolvedPatch::Any;
+  // Region by default, as measured: Closest, judged from the primitive mesh a cell inside, pulls
+  // outer nodes to the rim of the wrong patch (stepped_shaft min SJ 0.21 -> 0.0005); Any lets them
+  // slide across the curves (cgal_spool: 0 -> 6 inverted hexes).
+  UnresolvedPatch unresolved_patch = UnresolvedPatch::Region;
   // A junction none of whose curves got a path keeps no node (its node takes the Surface role of
   // its region). false: every junction keeps its node, as before this option existed.
   bool release_unresolved_junctions = true;
@@ -104,8 +105,7 @@ struct CurvePathReport {
 // A curve that got no path at this cell size (PathFailureKind::NoPath, FarFromCurve or
 // ShorterThanCell): the mesh treats it as absent. Its junctions keep a Junction node only if a curve
 // with a path ends there, and the boundary nodes of a region it crosses (not next to a path) are
-// tied as PathOptions::unresolved_patch says (default: to the closest surface point), so no node is
-// pinned or pulled across a curve the mesh cannot follow.
+// tied as PathOptions::unresolved_patch says (default: the region's patch, as before).
 struct UnresolvedCurve {
   int curve = -1;
   double length_world = 0.0;        // arc length of the curve

@@ -75,8 +75,8 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.paths.release_unresolved_junctions = parse_bool_option("release-unresolved-junctions", s);
       });
-  add("unresolved-patch", "NAME", "patch of the nodes of a region crossed by unresolved curves: region, closest, "
-                                  "any (default: the closest surface point)",
+  add("unresolved-patch", "NAME", "patch of the nodes of a region crossed by unresolved curves: region (default), "
+                                  "closest, any (the closest surface point)",
       [](PipelineOptions& o, const std::string& s) { o.paths.unresolved_patch = parse_unresolved_patch(s); });
   // Enveloping
   add("envelope", "NAME", "enveloping scheme: none, mode1, double-mode2, double-nonisomorphic (default)",

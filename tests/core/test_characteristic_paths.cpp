@@ -517,12 +517,13 @@ TEST(CharacteristicPathsUnresolved, CurvesShorterThanHalfACellAreAbsent) {
 
 TEST(CharacteristicPathsUnresolved, NodesOfARegionCrossedByUnresolvedCurvesGoToTheSurface) {
   // Cell 0.1 and curves under a cell skipped: the top face's region spans the pyramid's 4 patches
-  // too, so its nodes not next to a path are tied to the closest surface point (patch -1), only
-  // there; with UnresolvedPatch::Region they keep the region's patch.
+  // too, so under UnresolvedPatch::Any its nodes not next to a path are tied to the closest surface
+  // point (patch -1), only there; with Region (the default) they keep the region's patch.
   GridOptions o;
   o.cell_size_world = 0.1;
   PathOptions p;
   p.min_curve_length_cells = 1.0;
+  p.unresolved_patch = UnresolvedPatch::Any;
   const RealCase c = run_real(test::box_with_pyramid_bump(0.03), {1, 0, 0}, o, 0.25, p);
   EXPECT_EQ(c.nodes.report.unresolved.size(), 8u);
   int any_patch = 0;
