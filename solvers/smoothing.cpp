@@ -181,12 +181,11 @@ void untangle_locally(HexMesh& mesh, const Domain& domain, const Setup& setup, c
   report.local_untangle_seconds += seconds_since(t_local);
 }
 
-// One smoothing problem over the nodes make_setup() frees (options validated, keep_fixed checked).
+// One smoothing problem over the nodes `setup` frees (options validated).
 SmoothingReport smooth_one_problem(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
-                                   const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
+                                   const ProgressFn& progress, Setup setup) {
   const auto t_start = Clock::now();
   SmoothingReport report;
-  Setup setup = make_setup(mesh, domain, options, keep_fixed);
   report.free_nodes = static_cast<int>(setup.free_nodes.size());
   report.constrained_nodes = static_cast<int>(setup.constrained_nodes.size());
   report.mean_edge_length_world = setup.edge_length;
@@ -367,7 +366,14 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
                                : "seam " + std::to_string(pass - parts + 1) + " of " + std::to_string(parts - 1)) +
                      (detail.empty() ? "" : ": " + std::string(detail)));
       };
-    const SmoothingReport r = smooth_one_problem(mesh, domain, pass_options, part_progress, fixed);
+    // The whole problem's setup restricted to the pass (make_setup per pass cost ~0.5 s at 100k).
+    Setup s = full;
+    for (int v = 0; v < mesh.node_count(); ++v) s.is_free[v] = full.is_free[v] && !fixed[v];
+    s.constrained_nodes.clear();
+    for (int v : full.constrained_nodes)
+      if (s.is_free[v]) s.constrained_nodes.push_back(v);
+    collect_free(mesh, s);
+    const SmoothingReport r = smooth_one_problem(mesh, domain, pass_options, part_progress, std::move(s));
     for (SmoothingStepReport s : r.steps) {
       s.pass = pass + 1;
       total.steps.push_back(s);
@@ -439,12 +445,13 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
     throw InvariantError("smoothing: keep_fixed has " + std::to_string(keep_fixed.size()) + " entries for " +
                          std::to_string(mesh.positions.size()) + " nodes");
   if (options.method == SmoothingMethod::Global && options.max_corners_per_problem > 0 && !mesh.hexes.empty()) {
-    const Setup full = make_setup(mesh, domain, options, keep_fixed);
+    Setup full = make_setup(mesh, domain, options, keep_fixed);
     const long corners = static_cast<long>(full.corners.size());
     const int parts = static_cast<int>((corners + options.max_corners_per_problem - 1) / options.max_corners_per_problem);
     if (parts > 1) return smooth_in_parts(mesh, domain, options, progress, keep_fixed, full, parts);
+    return smooth_one_problem(mesh, domain, options, progress, std::move(full));
   }
-  return smooth_one_problem(mesh, domain, options, progress, keep_fixed);
+  return smooth_one_problem(mesh, domain, options, progress, make_setup(mesh, domain, options, keep_fixed));
 }
 
 }  // namespace hf

@@ -119,10 +119,10 @@ struct SmoothingOptions {
   // Global method: a problem with more hex corners than this is smoothed in parts, each slab (along
   // the longest axis of the free nodes) with the others held, then each seam between two slabs; the
   // untangling runs on the whole first. Ceres needs about 0.7 KB per corner block. Measured on the
-  // crank shaft at 92 cells (98,541 hexes, 265k corners): one problem 316 MB peak, min SJ 0.172;
-  // parts of 100k / 70k / 40k corners 192 / 183 / 165 MB, min SJ 0.170 / 0.171 / 0.167, time
-  // within the noise of the loaded machine. 0: always one problem.
-  long max_corners_per_problem = 50000;
+  // crank shaft at 92 cells (98,541 hexes, 265k corners), idle: one problem 17.5 s, 318 MB peak,
+  // min SJ 0.172; parts of 100k corners (3 slabs) 16.4-18.0 s, 178-183 MB, 0.171; of 50k 19.9 s,
+  // 146 MB, 0.170. 0: always one problem.
+  long max_corners_per_problem = 100000;
   // After convergence, put every constrained node exactly on its target unless that inverts a hex.
   bool snap_to_targets = true;
   bool keep_solver_summaries = false;  // copy Ceres' FullReport() of every minimisation into the report

@@ -70,11 +70,13 @@ void penalty_residual(const Domain& domain, const NodeConstraint& c, const doubl
 // at the first successful iteration that lowers psi by less than `tolerance` of it. There psi
 // hardly moves but the smallest scaled Jacobian still swings from iterate to iterate (torus:
 // 0.25 ... 0.40 over the last 30 iterations), so the iterate with the best smallest scaled
-// Jacobian is kept, and the minimisation ends kPatience iterations after the last gain of kGain.
+// Jacobian is kept, and the minimisation ends kPatience iterations after the last gain of kGain
+// (crank at 92 cells: patience 10 -> 5 took 21.8 s to 17.5 s with the same min SJ 0.1717; the
+// scenarios kept their min SJ within 0.006).
 class TailRule {
  public:
   static constexpr double kGain = 1e-3;
-  static constexpr int kPatience = 10;
+  static constexpr int kPatience = 5;
   explicit TailRule(double tolerance) : tolerance_(tolerance) {}
   // After each successful iteration; true once in the tail (never with tolerance 0).
   bool in_tail(double cost, double cost_change) {
