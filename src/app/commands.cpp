@@ -39,6 +39,7 @@ void print_quality(const QualitySummary& q) {
 
 // Curves without a path or patches without their region make the constraints wrong: say so loudly.
 void warn_about_feature_capture(const PipelineResult& r) {
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "hexforge: WARNING: %s\n", w.c_str());
   const auto& failures = r.path_report.failures;
   if (failures.empty()) return;
   std::fprintf(stderr, "hexforge: WARNING: %zu characteristic-curve/patch capture failure(s) at cell size %.4g; "
