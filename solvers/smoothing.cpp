@@ -346,7 +346,7 @@ std::vector<int> slabs_of(const HexMesh& mesh, const Setup& full, int parts) {
 SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
                                 const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed,
                                 const Setup& full, int parts) {
-  constexpr int kSeamRings = 2, kSlabPenaltySteps = 2;
+  constexpr int kSeamRings = 2, kSlabPenaltySteps = 3;
   const auto t_start = Clock::now();
   const std::vector<int> slab = slabs_of(mesh, full, parts);
   SmoothingReport total;
@@ -406,7 +406,8 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
   }
   // A slab pass gets kSlabPenaltySteps: next to a held slab a boundary node may have no valid way to
   // its target (crank at 80 cells: one slab ran all 8 steps, xi up to 3e19), and its seam pass,
-  // with both sides free, finishes it.
+  // with both sides free, finishes it. Not 2: at 196 cells a slab ended its second step at 1.03e-3 L
+  // (tolerance 1e-3) away from any seam, and the whole run was reported unconverged.
   SmoothingOptions slab_options = options;
   slab_options.penalty_steps = std::min(options.penalty_steps, kSlabPenaltySteps);
   std::string last_reason;
