@@ -84,6 +84,16 @@ class UntangleEpsilon {
   int retries_ = 0;
 };
 
+// The measures a step report and the whole run's report share.
+template <typename Report>
+void record(const Measures& m, Report& r) {
+  r.max_violation_relative = m.max_violation_relative;
+  r.mean_violation_relative = m.mean_violation_relative;
+  r.min_scaled_jacobian = m.min_scaled_jacobian;
+  r.mean_scaled_jacobian = m.mean_scaled_jacobian;
+  r.inverted_hexes = m.inverted_hexes;
+}
+
 int inverted_hexes_in(const HexMesh& mesh, const Setup& setup) {
   int n = 0;
   for (int h : setup.hexes) n += hex_inverted(mesh, mesh.hexes[h]) ? 1 : 0;
@@ -272,11 +282,7 @@ SmoothingReport smooth_one_problem(HexMesh& mesh, const Domain& domain, const Sm
     }
     last = measure(mesh, domain, setup, options);
     r.objective = last.objective;
-    r.max_violation_relative = last.max_violation_relative;
-    r.mean_violation_relative = last.mean_violation_relative;
-    r.min_scaled_jacobian = last.min_scaled_jacobian;
-    r.mean_scaled_jacobian = last.mean_scaled_jacobian;
-    r.inverted_hexes = last.inverted_hexes;
+    record(last, r);
     r.time_seconds = seconds_since(t_step) + (s == 0 ? report.local_untangle_seconds : 0.0);
     report.steps.push_back(r);
     reported = (s + 1.0) / options.penalty_steps;
@@ -314,11 +320,7 @@ SmoothingReport smooth_one_problem(HexMesh& mesh, const Domain& domain, const Sm
     report.snapped_nodes = snap_to_targets(mesh, domain, setup);
     last = measure(mesh, domain, setup, options);
   }
-  report.max_violation_relative = last.max_violation_relative;
-  report.mean_violation_relative = last.mean_violation_relative;
-  report.min_scaled_jacobian = last.min_scaled_jacobian;
-  report.mean_scaled_jacobian = last.mean_scaled_jacobian;
-  report.inverted_hexes = last.inverted_hexes;
+  record(last, report);
   report.time_seconds = seconds_since(t_start);
   return report;
 }
@@ -422,11 +424,7 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
     total.snapped_nodes += snap_to_targets(mesh, domain, full);
     m = measure(mesh, domain, full, options);
   }
-  total.max_violation_relative = m.max_violation_relative;
-  total.mean_violation_relative = m.mean_violation_relative;
-  total.min_scaled_jacobian = m.min_scaled_jacobian;
-  total.mean_scaled_jacobian = m.mean_scaled_jacobian;
-  total.inverted_hexes = m.inverted_hexes;
+  record(m, total);
   total.reason = "smoothed in " + std::to_string(parts) + " parts and their seams (max_corners_per_problem " +
                  std::to_string(options.max_corners_per_problem) + "); " +
                  (total.converged ? format("constraints within %.3g L and no inverted hex", options.tolerance_relative)
