@@ -72,6 +72,9 @@ const std::array<Preset, 9> kPresets{{
        SmoothingOptions o;
        o.minimizer = SmoothingMinimizer::LineSearchLbfgs;
        o.max_iterations_per_step = 500;  // first-order: many cheap iterations
+       // Line-search steps lower psi by little each, so the tail rule stopped them far from the
+       // constraints (103k block: max violation 0.57 L, min SJ 0.021); Ceres' tolerance decides.
+       o.tail_function_tolerance = 0.0;
        return o;
      }},
     {"condition",
