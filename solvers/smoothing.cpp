@@ -376,9 +376,9 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
       if (s.is_free[v]) s.constrained_nodes.push_back(v);
     collect_free(mesh, s);
     const SmoothingReport r = smooth_one_problem(mesh, domain, pass_options, part_progress, std::move(s));
-    for (SmoothingStepReport s : r.steps) {
-      s.pass = pass + 1;
-      total.steps.push_back(s);
+    for (SmoothingStepReport step : r.steps) {
+      step.pass = pass + 1;
+      total.steps.push_back(step);
     }
     total.residual_blocks = std::max(total.residual_blocks, r.residual_blocks);
     total.snapped_nodes += r.snapped_nodes;
