@@ -146,5 +146,32 @@ TEST(PeakRss, ReportsAPositiveFigureThatGrowsWithAnAllocation) {
   EXPECT_GE(after, before + 32.0) << "block " << static_cast<int>(block[12345]);
 }
 
+TEST(CompareSolvers, OneRowPerPresetWithItsOwnRunAndTables) {
+  // The shipped box scenario under two presets: each row is a real run of that preset.
+  const Scenario box = load_scenario(std::string(HEXFORGE_SOURCE_DIR) + "/scenarios/box");
+  const std::vector<SolverComparisonRow> rows = compare_solvers(box, {"default", "laplacian"});
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].preset, "default");
+  EXPECT_EQ(rows[1].preset, "laplacian");
+  for (const auto& r : rows) {
+    EXPECT_TRUE(r.outcome.passed) << r.preset;
+    EXPECT_EQ(r.outcome.hexes, rows[0].outcome.hexes) << r.preset;  // same mesh topology, other smoother
+    EXPECT_GT(r.outcome.min_scaled_jacobian, 0.0) << r.preset;
+    EXPECT_GT(r.iterations, 0) << r.preset;
+  }
+  EXPECT_NE(rows[0].outcome.min_scaled_jacobian, rows[1].outcome.min_scaled_jacobian);
+  const nlohmann::json j = nlohmann::json::parse(comparison_json(rows));
+  ASSERT_TRUE(j.contains("presets")) << j.dump();
+  ASSERT_EQ(j["presets"].size(), 2u);
+  EXPECT_EQ(j["presets"][1]["preset"], "laplacian");
+  EXPECT_EQ(j["presets"][1]["iterations"], rows[1].iterations);
+  std::istringstream csv(comparison_csv(rows));
+  std::string line;
+  int lines = 0;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, 3);  // header + one per preset
+  EXPECT_THROW(compare_solvers(box, {"no_such_preset"}), OptionError);
+}
+
 }  // namespace
 }  // namespace hf
