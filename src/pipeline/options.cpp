@@ -78,6 +78,12 @@ std::vector<OptionSpec> make_specs() {
   add("unresolved-patch", "NAME", "patch of the nodes of a region crossed by unresolved curves: region (default), "
                                   "closest, any (the closest surface point)",
       [](PipelineOptions& o, const std::string& s) { o.paths.unresolved_patch = parse_unresolved_patch(s); });
+  add("allow-unresolved-features", "BOOL",
+      "mesh even when some curves get no path or some patch no region of its own at this cell size (they "
+      "are treated as absent, with a warning); default false: a topology error with a suggested cell size",
+      [](PipelineOptions& o, const std::string& s) {
+        o.allow_unresolved_features = parse_bool_option("allow-unresolved-features", s);
+      });
   // Enveloping
   add("envelope", "NAME", "enveloping scheme: none, mode1, double-mode2, double-nonisomorphic (default)",
       [](PipelineOptions& o, const std::string& s) { o.envelope.scheme = parse_envelope_scheme(s); });

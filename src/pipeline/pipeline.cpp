@@ -201,6 +201,68 @@ std::string unresolved_curves_warning(const PathReport& report) {
   return std::string(head) + " (curve" + (report.unresolved.size() > 1 ? "s " : " ") + ids + len + tail;
 }
 
+namespace {
+
+bool leaves_curve_unresolved(PathFailureKind k) {
+  return k == PathFailureKind::NoPath || k == PathFailureKind::FarFromCurve || k == PathFailureKind::ShorterThanCell;
+}
+
+std::string point_text(const Vec3& p) {
+  char s[96];
+  std::snprintf(s, sizeof s, "(%.4g, %.4g, %.4g)", p.x(), p.y(), p.z());
+  return s;
+}
+
+}  // namespace
+
+std::optional<TopologyError> unresolved_features_error(const PathReport& report, const FeatureGraph& features,
+                                                       const SurfaceMesh& surface) {
+  std::vector<const PathFailure*> other;  // what is wrong besides curves without a path
+  for (const PathFailure& f : report.failures)
+    if (!leaves_curve_unresolved(f.kind)) other.push_back(&f);
+  if (report.unresolved.empty() && other.empty()) return std::nullopt;
+
+  char what[200];
+  std::snprintf(what, sizeof what, "at cell size %.4g the characteristic nodes cannot represent the input's features: ",
+                report.cell_size_world);
+  std::string defect = what;
+  if (!report.unresolved.empty())
+    defect += std::to_string(report.unresolved.size()) + " of " + std::to_string(features.curves.size()) +
+              " characteristic curves have no path (shorter or narrower than the cells)";
+  if (!other.empty())
+    defect += std::string(report.unresolved.empty() ? "" : ", ") + std::to_string(other.size()) +
+              " other defect(s) (" + to_string(other.front()->kind) + (other.size() > 1 ? ", ..." : "") + ")";
+
+  // Where: the shortest unresolved curves first (the ones that set the cell size), with a point on each.
+  std::vector<UnresolvedCurve> by_length = report.unresolved;
+  std::sort(by_length.begin(), by_length.end(),
+            [](const UnresolvedCurve& a, const UnresolvedCurve& b) { return a.length_world < b.length_world; });
+  constexpr size_t kListed = 3;
+  std::string where;
+  for (size_t i = 0; i < by_length.size() && i < kListed; ++i) {
+    const UnresolvedCurve& u = by_length[i];
+    std::string at;
+    if (u.curve >= 0 && u.curve < static_cast<int>(features.curves.size())) {
+      const std::vector<int>& vs = features.curves[u.curve].vertices;
+      if (!vs.empty()) at = " at " + point_text(surface.vertices[vs[vs.size() / 2]]);
+    }
+    char len[48];
+    std::snprintf(len, sizeof len, ", %.4g long", u.length_world);
+    where += (where.empty() ? "" : "; ") + ("curve " + std::to_string(u.curve)) + at + len;
+  }
+  if (by_length.size() > kListed) where += "; ...";
+  for (size_t i = 0; i < other.size() && i < 2; ++i) where += (where.empty() ? "" : "; ") + other[i]->message;
+
+  const double suggestion = report.suggested_cell_size_world > 0.0 ? report.suggested_cell_size_world
+                                                                   : 0.5 * report.cell_size_world;
+  char hint[200];
+  std::snprintf(hint, sizeof hint,
+                "cell_size_world = %.3g (--cell-size, or --refine-attempts 1), or --allow-unresolved-features "
+                "true to mesh without them",
+                suggestion);
+  return TopologyError(defect, where, hint, suggestion);
+}
+
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {
   const PipelineOptions o = resolve_options(input_options);
   PipelineResult r;
@@ -223,6 +285,7 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   double h = resolve_cell_size(o.grid, bounding_box(surface));
   std::unique_ptr<Domain> domain;
   PrimitiveMesh primitive;
+  CharacteristicNodes nodes;
   for (int attempt = 0;; ++attempt) {
     // The distance field's voxel follows the cell size; its band covers the gap and the envelope layers.
     report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
@@ -238,6 +301,13 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
     try {
       primitive = build_primitive_mesh(*domain, expected, grid, progress);
       clock.lap("primitive mesh");
+
+      // 3. Characteristic nodes, representing every curve and patch or a TopologyError.
+      report_progress(progress, "paths", 0.0);
+      nodes = select_characteristic_nodes(primitive.mesh, *domain, surface, r.features, o.paths);
+      clock.lap("characteristic nodes");
+      if (!o.allow_unresolved_features)
+        if (std::optional<TopologyError> e = unresolved_features_error(nodes.report, r.features, surface)) throw *e;
       break;
     } catch (const TopologyError& e) {
       clock.lap("primitive mesh");
@@ -251,12 +321,7 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   }
   r.grid = primitive.grid;
   r.primitive_report = primitive.report;
-
-  // 3. Characteristic nodes.
-  report_progress(progress, "paths", 0.0);
-  CharacteristicNodes nodes = select_characteristic_nodes(primitive.mesh, *domain, surface, r.features, o.paths);
   r.path_report = nodes.report;
-  clock.lap("characteristic nodes");
   if (const std::string w = unresolved_curves_warning(r.path_report); !w.empty()) r.warnings.push_back(w);
 
   // 4. Enveloping (checks its own invariants after each step).

@@ -13,6 +13,7 @@
 #include "geometry/surface_io.hpp"
 #include "solvers/smoothing.hpp"
 #include "src/characteristic_paths.hpp"
+#include "src/common/errors.hpp"
 #include "src/common/progress.hpp"
 #include "src/envelope.hpp"
 #include "src/fidelity.hpp"
@@ -73,6 +74,12 @@ struct PipelineOptions {
   // error suggests, at most this many times (0: stop with the error, the default: a finer grid can
   // mean many more hexes, so the user chooses).
   int refine_attempts = 0;
+  // The characteristic nodes must represent every characteristic curve and patch of the input: a
+  // curve without a path (too short or too thin for the cells), a patch without a boundary region of
+  // its own or split into several is a TopologyError with a suggested cell size, like a lost wall
+  // (refine_attempts retries there). True meshes anyway, treating such curves as absent, and says so
+  // in PipelineResult::warnings: the mesh then has no edge where the input has one.
+  bool allow_unresolved_features = false;
 };
 
 // What the validity rescue did (PipelineResult::rescue).
@@ -138,6 +145,12 @@ RescueReport rescue_validity(HexMesh& mesh, const Domain& domain, const Pipeline
 // "3 characteristic curve(s) have no path at cell size 0.05 and are treated as absent (curves 2, 5, 9;
 // shortest 0.012 long): a cell size of about 0.006 should resolve them".
 std::string unresolved_curves_warning(const PathReport& report);
+
+// The TopologyError for a path report that does not represent every curve and patch (null when it
+// does): what (how many curves / patches), where (the first few, with a point on each), a cell size
+// to try (report.suggested_cell_size_world, else half the cell size used).
+std::optional<TopologyError> unresolved_features_error(const PathReport& report, const FeatureGraph& features,
+                                                       const SurfaceMesh& surface);
 
 // Applies the smoothing preset, then validates every option (OptionError names the first bad one).
 PipelineOptions resolve_options(PipelineOptions options);

@@ -20,7 +20,7 @@ using test::quoted;
 using test::run_hexforge;
 using test::ScratchDir;
 
-constexpr int kOk = 0, kUsage = 2, kBadInput = 3, kIo = 5, kBelowQuality = 6;
+constexpr int kOk = 0, kUsage = 2, kBadInput = 3, kTopology = 4, kIo = 5, kBelowQuality = 6;
 
 // A closed unit box surface, and the same with one triangle missing (an open boundary).
 std::string write_box(const ScratchDir& dir, bool open) {
@@ -183,7 +183,7 @@ TEST(Cli, NearlyFlatHexesAreWarnedAboutButValid) {
   EXPECT_EQ(r.output.find("nearly flat"), std::string::npos) << r.output;
 }
 
-TEST(Cli, RunScenarioWarnsAboutUncapturedFeatures) {
+TEST(Cli, UncapturedFeaturesAreATopologyErrorUnlessAllowed) {
   // The crank shaft at 20 cells (4.5 each): the collar's 6-long step and the 2-wide web strip
   // beside it are narrower than the cells, so some curves and patches get no path or region.
   ScratchDir dir;
@@ -191,8 +191,19 @@ TEST(Cli, RunScenarioWarnsAboutUncapturedFeatures) {
   fs::create_directories(folder);
   test::write_text(folder + "/scenario.json",
                    R"({"geometry": {"generator": "crankshaft_quarter"}, "options": {"cells": 20}})");
-  const auto r = run_hexforge("run " + quoted(folder) + " -q", dir.file("a.txt"));
+  const std::string mesh = dir.file("coarse.vtu");
+  auto r = run_hexforge("mesh --default-case --cells 20 -q -o " + quoted(mesh), dir.file("a.txt"));
+  EXPECT_EQ(r.exit_code, kTopology) << r.output;
+  EXPECT_NE(r.output.find("characteristic nodes cannot represent"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--allow-unresolved-features"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(mesh));
+
+  // Allowed: a mesh, and the program says loudly which features it does not follow.
+  test::write_text(folder + "/scenario.json", R"({"geometry": {"generator": "crankshaft_quarter"},
+                   "options": {"cells": 20, "allow-unresolved-features": true}})");
+  r = run_hexforge("run " + quoted(folder) + " -q", dir.file("b.txt"));
   EXPECT_NE(r.output.find("capture failure"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("cannot represent"), std::string::npos) << r.output;
 }
 
 TEST(Cli, QualityOfMissingMeshFails) {

@@ -1,5 +1,6 @@
-// Curves the cells cannot follow are treated as absent: the mesh stays valid, the report lists
-// them and the pipeline warns once with a cell size that would resolve them.
+// Curves the cells cannot follow stop the pipeline with a TopologyError that names them and a cell
+// size that resolves them; allowed, they are treated as absent: the mesh stays valid, the report
+// lists them and the pipeline warns once.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -15,6 +16,7 @@ PipelineResult mesh_bump(bool as_before) {
   PipelineOptions o;
   o.grid.cell_size_world = 0.2;
   o.threads = 1;
+  o.allow_unresolved_features = true;
   if (as_before) {  // every curve routed, every path kept, every junction pinned, region patches
     o.paths.min_curve_length_cells = 0.0;
     o.paths.max_path_distance_cells = 0.0;
@@ -47,6 +49,39 @@ TEST(UnresolvedCurves, RoutingThePyramidAnywayFlattensHexes) {
   const PipelineResult r = mesh_bump(true);
   EXPECT_LT(r.quality.scaled_jacobian.min, 0.05);
   EXPECT_LT(r.path_report.unresolved.size(), 8u);  // some of the pyramid's curves get a path
+}
+
+TEST(UnresolvedCurves, AreATopologyErrorByDefaultNamingTheCurvesAndACellSize) {
+  PipelineOptions o;
+  o.grid.cell_size_world = 0.2;
+  o.threads = 1;
+  try {
+    run_pipeline(test::box_with_pyramid_bump(0.03), o);
+    FAIL() << "expected a TopologyError";
+  } catch (const TopologyError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("8 of 20 characteristic curves have no path"), std::string::npos) << m;
+    EXPECT_NE(m.find("curve "), std::string::npos) << m;
+    EXPECT_NE(m.find(" at ("), std::string::npos) << m;  // a point on the curve
+    EXPECT_NE(m.find("--allow-unresolved-features"), std::string::npos) << m;
+    EXPECT_NEAR(e.suggested_cell_size_world(), 0.0265, 0.001);
+  }
+}
+
+TEST(UnresolvedCurves, RefineAttemptsRetryUntilEveryCurveHasAPath) {
+  // A pyramid 0.2 wide and 0.1 high on 0.2 cells: too small, but a retry or two resolves it.
+  PipelineOptions o;
+  o.grid.cell_size_world = 0.2;
+  o.threads = 1;
+  o.refine_attempts = 3;
+  const PipelineResult r = run_pipeline(test::box_with_pyramid_bump(0.1), o);
+  EXPECT_FALSE(r.refinements.empty());
+  EXPECT_NE(r.refinements.front().find("have no path"), std::string::npos) << r.refinements.front();
+  EXPECT_LT(r.grid.cell_size_world, 0.2);
+  EXPECT_TRUE(r.path_report.unresolved.empty());
+  EXPECT_TRUE(r.path_report.ok());
+  EXPECT_TRUE(r.warnings.empty());
+  EXPECT_EQ(r.quality.nonpositive_scaled_jacobian, 0);
 }
 
 TEST(UnresolvedCurves, NoWarningWhenEveryCurveHasAPath) {
