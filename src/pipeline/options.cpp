@@ -161,6 +161,10 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.refine_attempts = static_cast<int>(parse_integer_option("refine-attempts", s, 0, 10));
       });
+  add("refine-max-cells", "N", "no retry whose grid would have more cells than N (default 20,000,000)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.refine_max_grid_cells = parse_integer_option("refine-max-cells", s, 1, 4000000000L);
+      });
   return v;
 }
 

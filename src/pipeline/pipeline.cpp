@@ -85,6 +85,7 @@ PipelineOptions resolve_options(PipelineOptions o) {
     throw OptionError("voxels-per-cell", "must be 0 (automatic) or at least 1");
   if (o.rescue_rounds < 0) throw OptionError("rescue-rounds", "must be 0 or more");
   if (o.refine_attempts < 0) throw OptionError("refine-attempts", "must be 0 or more");
+  if (o.refine_max_grid_cells < 1) throw OptionError("refine-max-cells", "must be at least 1");
   if (o.rescue_rings < 1) throw OptionError("rescue_rings", "must be at least 1");
   if (!(o.band_cells >= 1.0)) throw OptionError("band-cells", "must be at least 1");
   return o;
@@ -213,6 +214,13 @@ std::string point_text(const Vec3& p) {
   return s;
 }
 
+// Grid cells over `bounds` at cell size h (as resolve_grid lays them out: one spare cell each side).
+double grid_cell_estimate(const Box3& bounds, double h) {
+  double cells = 1.0;
+  for (int a = 0; a < 3; ++a) cells *= std::max(1.0, std::ceil(bounds.size()[a] / h)) + 2.0;
+  return cells;
+}
+
 }  // namespace
 
 std::optional<TopologyError> unresolved_features_error(const PathReport& report, const FeatureGraph& features,
@@ -313,6 +321,13 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
       clock.lap("primitive mesh");
       const double next = e.suggested_cell_size_world();
       if (attempt >= o.refine_attempts || !(next > 0.0 && next < h)) throw;
+      const double cells = grid_cell_estimate(bounding_box(surface), next);
+      if (cells > static_cast<double>(o.refine_max_grid_cells)) {
+        char note[160];
+        std::snprintf(note, sizeof note, " (not retried: cell size %.3g would give about %.3g grid cells, more than "
+                      "--refine-max-cells %ld)", next, cells, o.refine_max_grid_cells);
+        throw TopologyError(e.defect() + note, e.where(), e.hint(), next);
+      }
       char line[64];
       std::snprintf(line, sizeof line, "; retrying at cell size %.4g (was %.4g)", next, h);
       r.refinements.push_back(e.defect() + line);

@@ -74,6 +74,10 @@ struct PipelineOptions {
   // error suggests, at most this many times (0: stop with the error, the default: a finer grid can
   // mean many more hexes, so the user chooses).
   int refine_attempts = 0;
+  // A retry whose grid would have more cells than this stops with the error instead, which still
+  // suggests the finer size (at ~7,700 hexes/s and 0.64 KiB per hex on 2 cores, the 847k-hex run,
+  // 20M grid cells is minutes to an hour and a few GB: the user's call, not a silent retry).
+  long refine_max_grid_cells = 20000000;
   // The characteristic nodes must represent every characteristic curve and patch of the input: a
   // curve without a path (too short or too thin for the cells), a patch without a boundary region of
   // its own or split into several is a TopologyError with a suggested cell size, like a lost wall

@@ -84,6 +84,24 @@ TEST(UnresolvedCurves, RefineAttemptsRetryUntilEveryCurveHasAPath) {
   EXPECT_EQ(r.quality.nonpositive_scaled_jacobian, 0);
 }
 
+TEST(UnresolvedCurves, NoRetryBeyondTheGridCellLimit) {
+  PipelineOptions o;
+  o.grid.cell_size_world = 0.2;
+  o.threads = 1;
+  o.refine_attempts = 3;
+  o.refine_max_grid_cells = 5000;  // the first retry (0.087) needs about 26 x 14 x 9 cells
+  try {
+    run_pipeline(test::box_with_pyramid_bump(0.1), o);
+    FAIL() << "expected a TopologyError";
+  } catch (const TopologyError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("not retried"), std::string::npos) << m;
+    EXPECT_NE(m.find("--refine-max-cells 5000"), std::string::npos) << m;
+    EXPECT_GT(e.suggested_cell_size_world(), 0.0);
+    EXPECT_LT(e.suggested_cell_size_world(), 0.2);
+  }
+}
+
 TEST(UnresolvedCurves, NoWarningWhenEveryCurveHasAPath) {
   PathReport rep;
   EXPECT_EQ(unresolved_curves_warning(rep), "");
