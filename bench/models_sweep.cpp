@@ -281,6 +281,7 @@ int run_model(const std::string& path, const SweepSettings& settings, int fd) {
       send(fd, "rescue", std::to_string(r.rescue.rounds) + ":" + std::to_string(r.rescue.inverted_before) + ">" +
                              std::to_string(r.rescue.inverted_after));
     send(fd, "prim_hexes", std::to_string(r.primitive_report.cells_kept));
+    send(fd, "cell", fmt("%.4g", r.grid.cell_size_world));  // after any refine retries
     // A path's Hausdorff distance to its curve: the larger of the two one-sided distances, in cells.
     int found = 0, above_one_cell = 0;
     double worst_cells = 0.0;

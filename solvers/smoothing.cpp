@@ -349,6 +349,8 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
                                 const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed,
                                 const Setup& full, int parts) {
   constexpr int kSeamRings = 2, kSlabPenaltySteps = 3;
+  constexpr double kFinishBelowScaledJacobian = 0.02;
+  constexpr int kFinishRings = 6;
   const auto t_start = Clock::now();
   const std::vector<int> slab = slabs_of(mesh, full, parts);
   SmoothingReport total;
@@ -358,14 +360,15 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
   total.initial_inverted_hexes = measure(mesh, domain, full, options).inverted_hexes;
   // Untangled on the whole first: a tangle across two slabs cannot be undone with one of them held.
   untangle_locally(mesh, domain, full, options, total);
-  const int passes = 2 * parts - 1;
+  const int passes = 2 * parts;  // slabs, seams, and a finishing pass where needed
   auto run = [&](int pass, const SmoothingOptions& pass_options, const std::vector<std::uint8_t>& fixed) {
     ProgressFn part_progress;
     if (progress)
       part_progress = [&, pass](std::string_view stage, double f, std::string_view detail) {
         progress(stage, (pass + f) / passes,
-                 (pass < parts ? "part " + std::to_string(pass + 1) + " of " + std::to_string(parts)
-                               : "seam " + std::to_string(pass - parts + 1) + " of " + std::to_string(parts - 1)) +
+                 (pass < parts       ? "part " + std::to_string(pass + 1) + " of " + std::to_string(parts)
+                 : pass < passes - 1 ? "seam " + std::to_string(pass - parts + 1) + " of " + std::to_string(parts - 1)
+                                     : std::string("finishing")) +
                      (detail.empty() ? "" : ": " + std::string(detail)));
       };
     // The whole problem's setup restricted to the pass (make_setup per pass cost ~0.5 s at 100k).
@@ -418,6 +421,39 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
     last_reason = run(parts + k, options, held([&](int v) { return slab[v] >= 0 && seams[k][v]; })).reason;
 
   Measures m = measure(mesh, domain, full, options);
+  // Finishing pass: a slab whose capped penalty steps ended over the tolerance away from a seam, or
+  // that squeezed a hex nearly flat against a held neighbour, is finished with the whole schedule
+  // and both sides free (sort_flywheel at cell 0.516: slab 2 ended at 0.004 L with a hex at SJ
+  // 1.5e-5; one problem gets 0.041). Kept only if it inverts nothing and is not worse in both the
+  // violation and the worst hex.
+  {
+    std::vector<std::uint8_t> unfinished(mesh.node_count(), 0);
+    const double limit = options.tolerance_relative * full.edge_length;
+    for (int v : full.constrained_nodes)
+      if ((mesh.positions[v] - constraint_target(domain, mesh.positions[v], mesh.constraints[v])).norm() > limit)
+        unfinished[v] = 1;
+    for (int h = 0; h < mesh.hex_count(); ++h) {
+      bool free_hex = false;
+      for (int v : mesh.hexes[h]) free_hex = free_hex || full.is_free[v];
+      if (free_hex && hex_scaled_jacobian(hex_corners(mesh, h)) < kFinishBelowScaledJacobian)
+        for (int v : mesh.hexes[h]) unfinished[v] = 1;
+    }
+    if (std::find(unfinished.begin(), unfinished.end(), 1) != unfinished.end()) {
+      grow_by_hex_rings(mesh, unfinished, kFinishRings);
+      const std::vector<Vec3> before = mesh.positions;
+      last_reason = run(passes - 1, options, held([&](int v) { return full.is_free[v] && unfinished[v]; })).reason;
+      const Measures after = measure(mesh, domain, full, options);
+      const bool worse = after.inverted_hexes > m.inverted_hexes ||
+                         (after.max_violation_relative > m.max_violation_relative &&
+                          after.min_scaled_jacobian < m.min_scaled_jacobian);
+      if (worse) {
+        mesh.positions = before;
+        last_reason += " (finishing pass undone: it made the mesh worse)";
+      } else {
+        m = after;
+      }
+    }
+  }
   total.converged = m.inverted_hexes == 0 && m.max_violation_relative <= options.tolerance_relative;
   // A slab pass that ended within tolerance but not converged left its nodes unsnapped.
   if (total.converged && options.snap_to_targets) {
@@ -430,7 +466,7 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
                  (total.converged ? format("constraints within %.3g L and no inverted hex", options.tolerance_relative)
                                   : format("max violation %.3g L, %.0f inverted hexes", m.max_violation_relative,
                                            m.inverted_hexes)) +
-                 "; last seam: " + last_reason;
+                 "; last pass: " + last_reason;
   total.time_seconds = seconds_since(t_start);
   return total;
 }

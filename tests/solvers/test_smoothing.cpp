@@ -473,6 +473,32 @@ TEST(SmoothingTail, KeepsTheIterateWithTheBestWorstHexAndStopsAfterThePatience) 
   EXPECT_FALSE(off.in_tail(100.0, 0.0));     // tolerance 0: never a tail, Ceres decides alone
 }
 
+TEST(Smoothing, APartitionedProblemFinishesWhatItsCappedSlabPassesLeftOverTheTolerance) {
+  HexMesh mesh = test::pillowed_block(12);
+  const auto box = test::pillowed_block_domain(12);
+  SmoothingOptions o;
+  o.max_corners_per_problem = 0;
+  HexMesh whole = mesh;
+  const long corners = smooth_mesh(whole, box, o).residual_blocks;
+  // A soft start: the 3 penalty steps a slab gets (xi up to 100) cannot reach the tolerance, the
+  // seam covers only the middle of the 12 cells, and the whole schedule (8 steps) can.
+  o.penalty_xi0 = 1.0;
+  o.penalty_growth = 10.0;
+  o.max_corners_per_problem = corners / 2 + 1;
+  const SmoothingReport r = smooth_mesh(mesh, box, o);
+  int finishing_steps = 0;
+  double worst_slab_violation = 0.0;
+  for (const SmoothingStepReport& s : r.steps) {
+    finishing_steps += s.pass == 4;  // 2 slabs, 1 seam, then the finishing pass
+    if (s.pass <= 2) worst_slab_violation = std::max(worst_slab_violation, s.max_violation_relative);
+  }
+  EXPECT_GT(worst_slab_violation, o.tolerance_relative);
+  EXPECT_GT(finishing_steps, 0) << r.reason;
+  EXPECT_TRUE(r.converged) << r.reason;
+  EXPECT_EQ(inverted_hexes(mesh), 0);
+  EXPECT_LE(max_violation(mesh, box) / r.mean_edge_length_world, o.tolerance_relative);
+}
+
 TEST(Smoothing, APartitionedProblemEndsValidOnTheBoxAndUsesSmallerProblems) {
   HexMesh whole = test::pillowed_block(4), parted = whole;
   const auto box = test::pillowed_block_domain(4);
