@@ -243,9 +243,9 @@ std::string pipeline_summary_table(const PipelineResult& r) {
                 std::string(envelope_scheme_name(r.envelope_report.scheme)).c_str(), r.mesh.hex_count(),
                 r.mesh.node_count(), r.envelope_report.types_final.describe().c_str());
   s << line;
-  std::snprintf(line, sizeof line, "paths      %zu of %zu curves with a path, %zu unresolved (treated as absent)\n",
+  std::snprintf(line, sizeof line, "paths      %zu of %zu curves with a path, %zu unresolved%s\n",
                 r.features.curves.size() - r.path_report.unresolved.size(), r.features.curves.size(),
-                r.path_report.unresolved.size());
+                r.path_report.unresolved.size(), r.path_report.unresolved.empty() ? "" : " (treated as absent)");
   s << line;
   for (const std::string& w : r.warnings) s << "WARNING    " << w << "\n";
   std::snprintf(line, sizeof line, "smoothing  %s (%s); max constraint violation %.3g of the edge length\n",
