@@ -268,7 +268,13 @@ std::optional<TopologyError> unresolved_features_error(const PathReport& report,
                 "cell_size_world = %.3g (--cell-size, or --refine-attempts 1), or --allow-unresolved-features "
                 "true to mesh without them",
                 suggestion);
-  return TopologyError(defect, where, hint, suggestion);
+  std::string hints = hint;
+  // Curves far shorter than a cell are often noise of the triangulation, not features.
+  constexpr double kNoiseRatio = 8.0;
+  if (suggestion * kNoiseRatio < report.cell_size_world)
+    hints += "; if the shortest curves are triangulation noise, a larger --feature-angle or a feature file "
+             "drops them";
+  return TopologyError(defect, where, hints, suggestion);
 }
 
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {

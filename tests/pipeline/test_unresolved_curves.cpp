@@ -65,6 +65,14 @@ TEST(UnresolvedCurves, AreATopologyErrorByDefaultNamingTheCurvesAndACellSize) {
     EXPECT_NE(m.find(" at ("), std::string::npos) << m;  // a point on the curve
     EXPECT_NE(m.find("--allow-unresolved-features"), std::string::npos) << m;
     EXPECT_NEAR(e.suggested_cell_size_world(), 0.0265, 0.001);
+    EXPECT_EQ(m.find("--feature-angle"), std::string::npos) << m;  // 7.5x finer: not called noise
+  }
+  // A bump 8x smaller than the suggestion above may be noise: the hint says how to drop it.
+  try {
+    run_pipeline(test::box_with_pyramid_bump(0.003), o);
+    FAIL() << "expected a TopologyError";
+  } catch (const TopologyError& e) {
+    EXPECT_NE(std::string(e.what()).find("--feature-angle"), std::string::npos) << e.what();
   }
 }
 
