@@ -13,6 +13,7 @@
 #include <unordered_map>
 
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 #include "src/mesh_topology.hpp"
 
 namespace hf {
@@ -21,13 +22,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kFree = -1;
 constexpr int kJunctionOwner = -2;
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s << std::setprecision(4) << v;
-  return s.str();
-}
-std::string fmt(const Vec3& v) { return "(" + fmt(v.x()) + ", " + fmt(v.y()) + ", " + fmt(v.z()) + ")"; }
 
 void validate(const PathOptions& o) {
   if (!(o.tube_radius_cells > 0.0) || o.tube_radius_cells > 100.0)
@@ -945,6 +939,10 @@ std::string_view unresolved_patch_name(UnresolvedPatch p) {
     case UnresolvedPatch::Any: return "any";
   }
   return "unknown";
+}
+
+bool leaves_curve_unresolved(PathFailureKind k) {
+  return k == PathFailureKind::NoPath || k == PathFailureKind::FarFromCurve || k == PathFailureKind::ShorterThanCell;
 }
 
 const char* to_string(PathFailureKind kind) {

@@ -86,6 +86,8 @@ enum class PathFailureKind {
   ShorterThanCell,          // the curve is shorter than min_curve_length_cells: not routed
 };
 const char* to_string(PathFailureKind kind);
+// NoPath, FarFromCurve, ShorterThanCell: the curve gets no path (PathReport::unresolved).
+bool leaves_curve_unresolved(PathFailureKind kind);
 
 struct PathFailure {
   PathFailureKind kind = PathFailureKind::NoPath;

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 
 namespace hf {
 namespace {
@@ -41,13 +42,6 @@ struct Lattice {
   long cells() const { return static_cast<long>(nx) * ny * nz; }
   long vertices() const { return static_cast<long>(nx + 1) * (ny + 1) * (nz + 1); }
 };
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s << std::setprecision(4) << v;
-  return s.str();
-}
-std::string fmt(const Vec3& v) { return "(" + fmt(v.x()) + ", " + fmt(v.y()) + ", " + fmt(v.z()) + ")"; }
 
 void validate(const GridOptions& o) {
   if (!std::isfinite(o.cell_size_world) || o.cell_size_world < 0.0)

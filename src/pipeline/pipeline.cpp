@@ -8,6 +8,7 @@
 
 #include "geometry/surface_domain.hpp"
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 #include "src/constraint_target.hpp"
 #include "src/mesh_io.hpp"
 #include "src/mesh_topology.hpp"
@@ -204,16 +205,6 @@ std::string unresolved_curves_warning(const PathReport& report) {
 
 namespace {
 
-bool leaves_curve_unresolved(PathFailureKind k) {
-  return k == PathFailureKind::NoPath || k == PathFailureKind::FarFromCurve || k == PathFailureKind::ShorterThanCell;
-}
-
-std::string point_text(const Vec3& p) {
-  char s[96];
-  std::snprintf(s, sizeof s, "(%.4g, %.4g, %.4g)", p.x(), p.y(), p.z());
-  return s;
-}
-
 // Grid cells over `bounds` at cell size h (as resolve_grid lays them out: one spare cell each side).
 double grid_cell_estimate(const Box3& bounds, double h) {
   double cells = 1.0;
@@ -252,7 +243,7 @@ std::optional<TopologyError> unresolved_features_error(const PathReport& report,
     std::string at;
     if (u.curve >= 0 && u.curve < static_cast<int>(features.curves.size())) {
       const std::vector<int>& vs = features.curves[u.curve].vertices;
-      if (!vs.empty()) at = " at " + point_text(surface.vertices[vs[vs.size() / 2]]);
+      if (!vs.empty()) at = " at " + fmt(surface.vertices[vs[vs.size() / 2]]);
     }
     char len[48];
     std::snprintf(len, sizeof len, ", %.4g long", u.length_world);
