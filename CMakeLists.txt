@@ -9,6 +9,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# CGAL/OpenVDB/Ceres templates compile slowly on 2 cores: reuse objects across build folders and
+# clones when ccache is there (scripts/hexforge.sh sets CCACHE_BASEDIR so paths do not matter).
+find_program(HEXFORGE_CCACHE ccache)
+if(HEXFORGE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HEXFORGE_CCACHE})
+endif()
+
 # Debian's libopenvdb-dev ships its find module outside CMake's default module path.
 foreach(dir /usr/lib/x86_64-linux-gnu/cmake/OpenVDB /usr/lib/aarch64-linux-gnu/cmake/OpenVDB
             /usr/local/lib/cmake/OpenVDB /usr/lib/cmake/OpenVDB)

@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-build_packages=(cmake make g++ libceres-dev libeigen3-dev libcgal-dev libopenvdb-dev libtbb-dev
+build_packages=(cmake make g++ ccache libceres-dev libeigen3-dev libcgal-dev libopenvdb-dev libtbb-dev
                 libboost-iostreams-dev libgtest-dev libcli11-dev nlohmann-json3-dev libexodusii-dev
                 libnetcdf-dev)
 # Independent readers the interoperability tests open our files with.
@@ -26,6 +26,8 @@ install_missing() {
 }
 
 build() {
+  # ccache keys on paths relative to the folder above the checkout: clones and worktrees share objects.
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
   local jobs; jobs=$(nproc 2>/dev/null || echo 2)
   [ -f build/CMakeCache.txt ] || cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j"$jobs" "$@"
