@@ -82,6 +82,9 @@ struct PrimitiveMesh {
   HexMesh mesh;
   GridSpec grid;
   PrimitiveMeshReport report;
+  // Per hex: the edge of its cell's cubes (world units). Empty on a uniform grid, where every hex
+  // is grid.cell_size_world wide; set from an adaptive (refined) grid.
+  std::vector<double> cell_size_world;
 };
 
 // The cell size the options ask for, world units. Throws hf::OptionError for invalid options and

@@ -18,7 +18,7 @@
 // the templates are plain sub-divisions of one cell (no dilation of the marked region over several
 // layers), every template node sits on a sixth of its cell, so nodes are exact integer lattice
 // points, and the cells stay boxes or frusta with planar faces (minimum scaled Jacobian before any
-// smoothing: 0.50 for the corner template, see tests/core/test_refinement.cpp). The price is a
+// smoothing: 0.58 corner, 0.41 edge, 0.32 face; tests/core/test_refinement.cpp). The price is a
 // factor 3 per level instead of 2 in size.
 //
 // Grading: a node marked at level L+1 needs every level-L cell around it refined, so a transition
@@ -44,7 +44,7 @@ struct RefinementOptions {
   int max_levels = 3;
   // Refined cubes (all levels) beyond which refine_grid stops refining further and says so in the
   // report (the coarser levels are still complete and conforming), >= 1.
-  long max_cells = 4000000;
+  long max_cells = 2000000;
 };
 
 // Which form a hex of the refined grid has (RefinedGrid::kind).

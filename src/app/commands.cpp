@@ -150,6 +150,9 @@ int Commands::run_mesh() {
   if (default_case_ == !input_.empty())
     throw OptionError("input", "give exactly one of an input file or --default-case");
   PipelineOptions options;
+  // A part from a file gets adaptive resolution unless asked otherwise; the built-in case stays the
+  // paper's uniform grid (its reference numbers in the README).
+  options.adaptive = !default_case_;
   // The crank shaft's narrowest features (the 2-wide web strip beside the collar, the 6-long collar)
   // need cells of about 3.5 or less: at the general default (24 cells, 3.75) some curves get no path.
   if (default_case_ && !option_values_.count("cells") && !option_values_.count("cell-size") &&

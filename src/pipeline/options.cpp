@@ -59,6 +59,36 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.grid.min_component_cells = static_cast<int>(parse_integer_option("min-component-cells", s, 1, 1000000000L));
       });
+  add("adaptive", "BOOL", "adaptive resolution: refine the grid locally where the input asks (thin walls, gaps, "
+                         "short or close curves, curvature); the cell size above is then the coarsest (default "
+                         "true for 'mesh' on a file, false for the built-in case and scenarios)",
+      [](PipelineOptions& o, const std::string& s) { o.adaptive = parse_bool_option("adaptive", s); });
+  add("max-levels", "N", "adaptive: refinement levels below the coarsest cell, each a third of the last, in [0, 6] "
+                         "(default 3)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.refinement.max_levels = static_cast<int>(parse_integer_option("max-levels", s, 0, 6));
+      });
+  add("finest-cell-size", "WORLD", "adaptive: smallest cell asked for (world units; default the coarsest / 3^levels)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.finest_cell_size_world = parse_number_option("finest-cell-size", s, 1e-12, 1e30);
+      });
+  add("cells-across-wall", "N", "adaptive: cells asked across the thinnest wall (default 4)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.sizing.cells_across_wall = parse_number_option("cells-across-wall", s, 1.0, 100.0);
+      });
+  add("curvature-angle", "DEG", "adaptive: the surface may turn at most this much over one cell (default 25)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.sizing.curvature_angle_degrees = parse_number_option("curvature-angle", s, 1.0, 90.0);
+      });
+  add("max-refined-cells", "N", "adaptive: budget of cells of the refined grid (default 2,000,000)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.refinement.max_cells = parse_integer_option("max-refined-cells", s, 1, 2000000000L);
+      });
+  add("adaptive-retries", "N", "adaptive: local refinements after a topology error or a curve without a path "
+                               "(default 4)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.adaptive_retries = static_cast<int>(parse_integer_option("adaptive-retries", s, 0, 20));
+      });
   // Characteristic nodes
   add("min-curve-cells", "CELLS", "curves shorter than this many cells get no path and are treated as absent "
                                   "(their junctions are not pinned); 0 routes every curve (default 0.5)",

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <thread>
 
 #include "geometry/surface_domain.hpp"
+#include "src/adaptive_primitive_mesh.hpp"
 #include "src/common/errors.hpp"
 #include "src/common/text.hpp"
 #include "src/constraint_target.hpp"
@@ -268,6 +270,102 @@ std::optional<TopologyError> unresolved_features_error(const PathReport& report,
   return TopologyError(defect, where, hints, suggestion);
 }
 
+namespace {
+
+// Stages 2 and 3 on an adaptive grid: sizing field, refined grid, primitive mesh, characteristic
+// nodes; where the topology or a curve is lost, a finer size is asked there and the grid refined
+// again (adaptive_retries times), then the TopologyError.
+void adaptive_primitive_mesh(const SurfaceMesh& surface, PipelineResult& r, const PipelineOptions& o,
+                             const ExpectedTopology& expected, double coarsest, std::unique_ptr<Domain>& domain,
+                             PrimitiveMesh& primitive, CharacteristicNodes& nodes, StageClock& clock,
+                             const ProgressFn& progress) {
+  r.adaptive = true;
+  double finest = o.finest_cell_size_world;
+  if (!(finest > 0.0)) finest = coarsest / std::pow(3.0, o.refinement.max_levels);
+  finest = std::min(finest, coarsest);
+  report_progress(progress, "sizing", 0.0, "coarsest " + fmt(coarsest) + ", finest " + fmt(finest));
+  SizingOptions so = o.sizing;
+  so.coarsest_world = coarsest;
+  so.finest_world = finest;
+  so.thread_count = o.threads;
+  SizingField sizing = compute_sizing_field(surface, r.features, so, &r.sizing);
+  clock.lap("sizing");
+
+  // The field answers the classification's fast path and the envelope's rays: at the coarsest cell's
+  // resolution, the cells near the surface are tested exactly anyway.
+  report_progress(progress, "distance", 0.0, "cell size " + fmt(coarsest));
+  DomainOptions domain_options;
+  domain_options.voxel_size_world = coarsest / distance_field_voxels_per_cell(o, surface, coarsest);
+  domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * coarsest;
+  domain = make_surface_domain(surface, r.features, domain_options);
+  clock.lap("distance field");
+
+  GridOptions grid_options = o.grid;
+  grid_options.cell_size_world = coarsest;
+  const GridSpec grid = resolve_grid(grid_options, bounding_box(surface));
+  const Domain& dom = *domain;
+  const double err = std::max(0.0, dom.distance_error_world());
+  auto wants = [&](int, const Vec3& lo, const Vec3& hi) {
+    const double side = hi.x() - lo.x();
+    const Vec3 centre = 0.5 * (lo + hi);
+    // Outside the solid by more than the cell: nothing of it can be kept.
+    if (dom.signed_distance(centre) > 0.5 * (hi - lo).norm() + err) return false;
+    return sizing.min_size_in_box(lo, hi) < side * (1.0 - 1e-9);
+  };
+  long last_cells = -1;
+  for (int attempt = 0;; ++attempt) {
+    report_progress(progress, "refine", 0.0, "attempt " + std::to_string(attempt + 1));
+    const RefinedGrid refined = refine_grid(grid, o.refinement, wants);
+    r.refinement = refined.report;
+    clock.lap("refinement");
+    std::vector<RefinePlace> places;
+    try {
+      primitive = build_adaptive_primitive_mesh(dom, expected, refined, o.grid, progress, &places);
+      clock.lap("primitive mesh");
+      report_progress(progress, "paths", 0.0);
+      nodes = select_characteristic_nodes(primitive.mesh, dom, surface, r.features, o.paths);
+      clock.lap("characteristic nodes");
+      if (!o.allow_unresolved_features)
+        if (std::optional<TopologyError> e = unresolved_features_error(nodes.report, r.features, surface)) {
+          // Ask a third of the size asked so far along every curve without a path.
+          for (const UnresolvedCurve& u : nodes.report.unresolved) {
+            if (u.curve < 0 || u.curve >= static_cast<int>(r.features.curves.size())) continue;
+            const std::vector<int>& vs = r.features.curves[u.curve].vertices;
+            const size_t step = std::max<size_t>(1, vs.size() / 256);
+            for (size_t i = 0; i < vs.size(); i += step) {
+              const Vec3& p = surface.vertices[vs[i]];
+              places.push_back({p, sizing.size_at(p) / 3.0});
+            }
+            const Vec3& last = surface.vertices[vs.back()];
+            places.push_back({last, sizing.size_at(last) / 3.0});
+          }
+          for (const PathFailure& f : nodes.report.failures)
+            if (!leaves_curve_unresolved(f.kind) && f.patch >= 0) {
+              // A patch without a region of its own: finer over the whole patch.
+              for (size_t t = 0; t < surface.triangles.size(); ++t)
+                if (r.features.patch_of_triangle[t] == f.patch) {
+                  const Vec3 p = (surface.vertices[surface.triangles[t][0]] + surface.vertices[surface.triangles[t][1]] +
+                                  surface.vertices[surface.triangles[t][2]]) / 3.0;
+                  places.push_back({p, sizing.size_at(p) / 3.0});
+                }
+            }
+          throw *e;
+        }
+      break;
+    } catch (const TopologyError& e) {
+      clock.lap("primitive mesh");
+      const long cells = refined.mesh.hex_count();
+      if (attempt >= o.adaptive_retries || places.empty() || cells == last_cells || refined.report.stopped_at_max_cells)
+        throw;
+      last_cells = cells;
+      for (const RefinePlace& p : places) sizing.add_sample(p.point, std::max(finest, p.cell_size_world));
+      r.refinements.push_back(e.defect() + "; refining locally at " + std::to_string(places.size()) + " place(s)");
+    }
+  }
+}
+
+}  // namespace
+
 PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_options, const ProgressFn& progress) {
   const PipelineOptions o = resolve_options(input_options);
   PipelineResult r;
@@ -291,7 +389,9 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   std::unique_ptr<Domain> domain;
   PrimitiveMesh primitive;
   CharacteristicNodes nodes;
-  for (int attempt = 0;; ++attempt) {
+  if (o.adaptive) {
+    adaptive_primitive_mesh(surface, r, o, expected, h, domain, primitive, nodes, clock, progress);
+  } else for (int attempt = 0;; ++attempt) {
     // The distance field's voxel follows the cell size; its band covers the gap and the envelope layers.
     report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
     DomainOptions domain_options;

@@ -9,6 +9,7 @@
 
 #include "geometry/feature_graph.hpp"
 #include "geometry/features.hpp"
+#include "geometry/sizing.hpp"
 #include "geometry/surface_check.hpp"
 #include "geometry/surface_io.hpp"
 #include "solvers/smoothing.hpp"
@@ -20,6 +21,7 @@
 #include "src/hex_mesh.hpp"
 #include "src/primitive_mesh.hpp"
 #include "src/quality.hpp"
+#include "src/refinement.hpp"
 
 namespace hf {
 
@@ -84,6 +86,19 @@ struct PipelineOptions {
   // (refine_attempts retries there). True meshes anyway, treating such curves as absent, and says so
   // in PipelineResult::warnings: the mesh then has no edge where the input has one.
   bool allow_unresolved_features = false;
+  // Adaptive resolution: a sizing field from the input (wall thickness, gaps, curves, curvature)
+  // drives a conforming 3-refinement of the box grid (src/refinement.hpp), whose cell size from the
+  // grid options is then the coarsest. False: the paper's single uniform grid. The library default
+  // is the uniform grid (so a caller gets the paper's method unless asked); `hexforge mesh` on an
+  // input file turns it on.
+  bool adaptive = false;
+  RefinementOptions refinement;  // levels below the coarsest cell (3: down to 1/27) and the cell budget
+  SizingOptions sizing;          // coarsest_world / finest_world are set by the pipeline
+  // Finest cell, world units; 0: the coarsest / 3^refinement.max_levels.
+  double finest_cell_size_world = 0.0;
+  // After a topology error or curves without a path, refine there (one level finer each time) and
+  // retry, at most this many times; then the error.
+  int adaptive_retries = 4;
 };
 
 // What the validity rescue did (PipelineResult::rescue).
@@ -110,7 +125,10 @@ struct PipelineResult {
   EnvelopeReport envelope_report;
   SmoothingReport smoothing_report;
   RescueReport rescue;
-  std::vector<std::string> refinements;  // one line per topology retry (refine_attempts)
+  std::vector<std::string> refinements;  // one line per topology retry (refine_attempts, adaptive_retries)
+  bool adaptive = false;                 // the primitive mesh came from a refined grid
+  RefinementReport refinement;           // adaptive only
+  SizingReport sizing;                   // adaptive only
   // One line per condition the user should know about although meshing went on (the summary table
   // and the JSON report carry them): curves left unresolved at this cell size.
   std::vector<std::string> warnings;

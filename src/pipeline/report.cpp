@@ -205,6 +205,27 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
                    {"junctions", r.features.junctions.size()},
                    {"patches", r.features.patch_count}};
   j["primitive_mesh"] = primitive_json(r.grid, r.primitive_report);
+  j["primitive_mesh"]["adaptive"] = r.adaptive;
+  if (r.adaptive) {
+    const RefinementReport& f = r.refinement;
+    j["primitive_mesh"]["refinement"] = {{"cubes_per_level", f.cubes_per_level},
+                                         {"transitions_per_level", f.transitions_per_level},
+                                         {"refined_per_level", f.refined_per_level},
+                                         {"marked_nodes", f.marked_nodes},
+                                         {"closure_marks_added", f.closure_marks_added},
+                                         {"stopped_at_max_cells", f.stopped_at_max_cells},
+                                         {"min_scaled_jacobian", f.min_scaled_jacobian},
+                                         {"seconds", f.seconds}};
+    const SizingReport& z = r.sizing;
+    j["sizing"] = {{"samples", z.samples},
+                   {"limited_by_wall", z.limited_by_wall},
+                   {"limited_by_gap", z.limited_by_gap},
+                   {"limited_by_curve", z.limited_by_curve},
+                   {"limited_by_curvature", z.limited_by_curvature},
+                   {"smallest", z.smallest_world},
+                   {"thinnest_wall", z.thinnest_wall_world},
+                   {"seconds", z.seconds}};
+  }
   j["characteristic_nodes"] = path_report_json(r.path_report);
   j["envelope"] = envelope_json(r.envelope_report);
   j["smoothing"] = smoothing_json(r.smoothing_report);
@@ -243,6 +264,17 @@ std::string pipeline_summary_table(const PipelineResult& r) {
                 std::string(envelope_scheme_name(r.envelope_report.scheme)).c_str(), r.mesh.hex_count(),
                 r.mesh.node_count(), r.envelope_report.types_final.describe().c_str());
   s << line;
+  if (r.adaptive) {
+    // One line: the refined grid's cubes and transition hexes per level, its worst hex before smoothing.
+    std::string levels;
+    for (size_t l = 0; l < r.refinement.cubes_per_level.size(); ++l)
+      levels += (l ? ", " : "") + std::string("L") + std::to_string(l) + " " + std::to_string(r.refinement.cubes_per_level[l]) +
+                "+" + std::to_string(r.refinement.transitions_per_level[l]);
+    std::snprintf(line, sizeof line, "adaptive   grid cubes+transitions %s; min SJ %.3f; finest size asked %.4g%s\n",
+                  levels.c_str(), r.refinement.min_scaled_jacobian, r.sizing.smallest_world,
+                  r.refinement.stopped_at_max_cells ? " (cell budget reached)" : "");
+    s << line;
+  }
   std::snprintf(line, sizeof line, "paths      %zu of %zu curves with a path, %zu unresolved%s\n",
                 r.features.curves.size() - r.path_report.unresolved.size(), r.features.curves.size(),
                 r.path_report.unresolved.size(), r.path_report.unresolved.empty() ? "" : " (treated as absent)");
