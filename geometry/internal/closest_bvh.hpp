@@ -8,6 +8,7 @@
 // a closer primitive replaces the best only if strictly closer. Const queries are thread-safe.
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -127,6 +128,64 @@ class ClosestBvh {
     return best;
   }
 
+  struct RayHit {
+    Vec3 point = Vec3::Zero();
+    int id = -1;  // the caller's id of the triangle hit; -1 = none
+    double t = std::numeric_limits<double>::infinity();  // origin + t * direction
+  };
+
+  // Triangles only: the first triangle hit by origin + t * direction with t_min < t < t_max, skipping
+  // the caller's id `skip` (the triangle the ray starts on). Moller-Trumbore in plain doubles: for
+  // measuring distances (thickness, gaps), not for exact inside/outside parity. A closer hit replaces
+  // the best only if strictly closer, so the answer depends only on the tree and the ray.
+  RayHit first_hit(const Vec3& origin, const Vec3& direction, double t_min, double t_max, int skip = -1) const {
+    static_assert(N == 3, "first_hit needs triangles");
+    RayHit best;
+    best.t = t_max;
+    if (prims_.empty()) return best;
+    Vec3 inv;
+    for (int a = 0; a < 3; ++a)
+      inv[a] = direction[a] != 0.0 ? 1.0 / direction[a] : std::numeric_limits<double>::infinity();
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    double enter = 0.0;
+    while (top > 0) {
+      const Node& node = nodes_[stack[--top]];
+      if (!ray_box(node, origin, inv, t_min, best.t, &enter)) continue;
+      if (node.count > 0) {
+        for (int i = node.first; i < node.first + node.count; ++i) {
+          if (ids_[i] == skip) continue;
+          const double t = ray_triangle(origin, direction, prims_[i]);
+          if (t > t_min && t < best.t) {
+            best.t = t;
+            best.id = ids_[i];
+          }
+        }
+        continue;
+      }
+      const int l = node.first, r = node.first + 1;
+      double el = 0.0, er = 0.0;
+      const bool hl = ray_box(nodes_[l], origin, inv, t_min, best.t, &el);
+      const bool hr = ray_box(nodes_[r], origin, inv, t_min, best.t, &er);
+      // Nearer child on top of the stack.
+      if (hl && hr) {
+        stack[top++] = el <= er ? r : l;
+        stack[top++] = el <= er ? l : r;
+      } else if (hl) {
+        stack[top++] = l;
+      } else if (hr) {
+        stack[top++] = r;
+      }
+    }
+    if (best.id < 0) {
+      best.t = std::numeric_limits<double>::infinity();
+      return best;
+    }
+    best.point = origin + best.t * direction;
+    return best;
+  }
+
  private:
   static constexpr int kLeaf = 4;
   struct Node {
@@ -134,6 +193,40 @@ class ClosestBvh {
     int first = 0;  // leaf: first primitive; inner: left child (right child is first + 1)
     int count = 0;  // primitives in a leaf; 0 for an inner node
   };
+
+  // Slab test: does the ray meet the node's box for some t in [t_min, t_max]? *enter = first such t.
+  static bool ray_box(const Node& n, const Vec3& o, const Vec3& inv, double t_min, double t_max, double* enter) {
+    for (int a = 0; a < 3; ++a) {
+      if (std::isinf(inv[a])) {  // parallel to this slab
+        if (o[a] < n.lo[a] || o[a] > n.hi[a]) return false;
+        continue;
+      }
+      double t0 = (n.lo[a] - o[a]) * inv[a], t1 = (n.hi[a] - o[a]) * inv[a];
+      if (t0 > t1) std::swap(t0, t1);
+      t_min = std::max(t_min, t0);
+      t_max = std::min(t_max, t1);
+      if (t_min > t_max) return false;
+    }
+    *enter = t_min;
+    return true;
+  }
+
+  // Ray parameter of the hit with triangle t (either side), or -inf if none.
+  static double ray_triangle(const Vec3& o, const Vec3& d, const Prim& tri) {
+    constexpr double kNone = -std::numeric_limits<double>::infinity();
+    const Vec3 e1 = tri[1] - tri[0], e2 = tri[2] - tri[0];
+    const Vec3 p = d.cross(e2);
+    const double det = e1.dot(p);
+    if (!(std::abs(det) > 1e-14 * e1.norm() * e2.norm() * d.norm())) return kNone;  // parallel or degenerate
+    const double inv_det = 1.0 / det;
+    const Vec3 s = o - tri[0];
+    const double u = s.dot(p) * inv_det;
+    if (u < 0.0 || u > 1.0) return kNone;
+    const Vec3 q = s.cross(e1);
+    const double v = d.dot(q) * inv_det;
+    if (v < 0.0 || u + v > 1.0) return kNone;
+    return e2.dot(q) * inv_det;
+  }
 
   static Vec3 project(const Vec3& p, const Prim& t) {
     if constexpr (N == 3)
