@@ -27,6 +27,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // samples then lie about 0.75 h apart, so the size between them is at most ~1.15 h (grading 0.35).
 constexpr double kSplitEdgeOverSize = 0.75;
 constexpr int kMaxSplitDepth = 14;
+constexpr long kMaxSamplesPerSegment = 1 << 16;
 // Merge bucket side over the bucket level's base size (a sample moves at most side * sqrt(3)).
 constexpr double kMergeBucketOverSize = 1.0 / 8.0;
 constexpr int kTreeLeaf = 8;
@@ -111,7 +112,7 @@ double clamp_size(double h, const SizingOptions& o) { return std::clamp(h, o.fin
 // Samples along the segment [a, b] with size h, at most h apart (both ends included).
 void sample_segment(const Vec3& a, const Vec3& b, double h, SizeCause cause, std::vector<SizeSample>& out) {
   const double len = (b - a).norm();
-  const long k = std::min<long>(4096, std::max<long>(1, static_cast<long>(std::ceil(len / h))));
+  const long k = std::min<long>(kMaxSamplesPerSegment, std::max<long>(1, static_cast<long>(std::ceil(len / h))));
   for (long j = 0; j <= k; ++j) out.push_back({a + (b - a) * (static_cast<double>(j) / k), h, cause});
 }
 
@@ -461,20 +462,13 @@ void curvature_samples(const SurfaceMesh& s, const FeatureGraph& g, const Sizing
     if (std::isfinite(at_vertex[v])) out.push_back({s.vertices[v], at_vertex[v], SizeCause::curvature});
 }
 
-double box_point_distance(const Vec3& lo, const Vec3& hi, const Vec3& p) {
-  double d2 = 0.0;
-  for (int a = 0; a < 3; ++a) {
-    const double d = std::max({lo[a] - p[a], p[a] - hi[a], 0.0});
-    d2 += d * d;
-  }
-  return std::sqrt(d2);
-}
 
 }  // namespace
 
 // ---- the field ---------------------------------------------------------------------------------------
 
-SizingField::SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples)
+SizingField::SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples,
+                         int thread_count)
     : coarsest_(coarsest_world), finest_(finest_world), grading_(grading) {
   validate_field(coarsest_world, finest_world, grading);
   struct Keyed {
@@ -521,6 +515,20 @@ SizingField::SizingField(double coarsest_world, double finest_world, double grad
     tree_samples_.push_back(rep);
     i = j;
   }
+  rebuild();
+  // A sample under the cone of a smaller one (h_r + g |p_s - p_r| <= h_s) never sets a query's
+  // answer: drop it (exact). Only samples ordered before s may drop it, so of two equal ones one stays.
+  std::vector<std::uint8_t> keep(tree_samples_.size(), 1);
+  const int threads = thread_count > 0 ? thread_count : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  parallel_for(static_cast<long>(tree_samples_.size()), threads, [&](long i) {
+    const SizeSample& s = tree_samples_[i];
+    if (min_size_below(s.point, s.point, s.size_world * (1.0 + 1e-12), &s) <= s.size_world) keep[i] = 0;
+  });
+  std::vector<SizeSample> kept;
+  kept.reserve(tree_samples_.size());
+  for (size_t i = 0; i < keep.size(); ++i)
+    if (keep[i]) kept.push_back(tree_samples_[i]);
+  tree_samples_ = std::move(kept);
   rebuild();
 }
 
@@ -576,47 +584,75 @@ void SizingField::build(int at, int b, int e) {
   build(left + 1, mid, e);
 }
 
-double SizingField::min_size_in_box(const Vec3& lo, const Vec3& hi) const {
-  // Every value is h_s + g * dist(box, p_s), computed the same way whatever the traversal, and the
-  // pruning only skips values >= the best: the answer is the exact minimum over all samples.
-  double best = coarsest_;
-  for (const SizeSample& s : extra_) best = std::min(best, s.size_world + grading_ * box_point_distance(lo, hi, s.point));
-  if (!nodes_.empty()) {
-    auto bound = [&](const Node& n) {
-      double d2 = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        const double d = std::max({n.lo[a] - hi[a], lo[a] - n.hi[a], 0.0});
-        d2 += d * d;
+double SizingField::min_size_below(const Vec3& lo, const Vec3& hi, double best, const SizeSample* before) const {
+  // Every value is h_s + g * dist(box, p_s), computed the same way whatever the traversal; the squared
+  // pre-tests are loosened by 1e-9 so rounding never drops the minimiser: the answer is the exact
+  // minimum over all samples (those ordered before `before`, when given), or `best` if none is smaller.
+  auto passes = [&](double h, double d2) {
+    const double r = (best - h) / grading_;
+    return r > 0.0 && d2 < r * r * (1.0 + 1e-9);
+  };
+  auto value = [&](const SizeSample& s) {
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = std::max({lo[a] - s.point[a], s.point[a] - hi[a], 0.0});
+      d2 += d * d;
+    }
+    return passes(s.size_world, d2) ? s.size_world + grading_ * std::sqrt(d2) : kInf;
+  };
+  auto earlier = [](const SizeSample& s, const SizeSample& t) {
+    if (s.size_world != t.size_world) return s.size_world < t.size_world;
+    for (int a = 0; a < 3; ++a)
+      if (s.point[a] != t.point[a]) return s.point[a] < t.point[a];
+    return s.cause < t.cause;
+  };
+  for (const SizeSample& s : extra_)
+    if (!before || earlier(s, *before)) best = std::min(best, value(s));
+  if (nodes_.empty() || (before && best <= before->size_world)) return best;
+  auto node_d2 = [&](const Node& n) {
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = std::max({n.lo[a] - hi[a], lo[a] - n.hi[a], 0.0});
+      d2 += d * d;
+    }
+    return d2;
+  };
+  int stack[128];
+  double stack_d2[128];
+  int top = 0;
+  stack[top] = 0;
+  stack_d2[top++] = node_d2(nodes_[0]);
+  while (top > 0) {
+    --top;
+    const Node& n = nodes_[stack[top]];
+    if (!passes(n.min_size, stack_d2[top])) continue;  // `best` may have dropped since the push
+    if (n.count > 0) {
+      for (int i = n.first; i < n.first + n.count; ++i) {
+        const SizeSample& s = tree_samples_[i];
+        if (s.size_world >= best || (before && !earlier(s, *before))) continue;
+        best = std::min(best, value(s));
+        if (before && best <= before->size_world) return best;  // dominated: enough said
       }
-      return n.min_size + grading_ * std::sqrt(d2);
-    };
-    int stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const Node& n = nodes_[stack[--top]];
-      if (bound(n) >= best) continue;
-      if (n.count > 0) {
-        for (int i = n.first; i < n.first + n.count; ++i) {
-          const SizeSample& s = tree_samples_[i];
-          if (s.size_world >= best) continue;
-          best = std::min(best, s.size_world + grading_ * box_point_distance(lo, hi, s.point));
-        }
-        continue;
-      }
-      const int l = n.first, r = n.first + 1;
-      const double bl = bound(nodes_[l]), br = bound(nodes_[r]);
-      // The more promising child on top of the stack, so it lowers `best` before the other is tried.
-      if (bl <= br) {
-        if (br < best) stack[top++] = r;
-        if (bl < best) stack[top++] = l;
-      } else {
-        if (bl < best) stack[top++] = l;
-        if (br < best) stack[top++] = r;
-      }
+      continue;
+    }
+    const int l = n.first, r = n.first + 1;
+    const double dl = node_d2(nodes_[l]), dr = node_d2(nodes_[r]);
+    const bool pl = passes(nodes_[l].min_size, dl), pr = passes(nodes_[r].min_size, dr);
+    // The more promising child on top of the stack, so it lowers `best` before the other is tried.
+    const bool left_first = nodes_[l].min_size + grading_ * std::sqrt(dl) <= nodes_[r].min_size + grading_ * std::sqrt(dr);
+    if (left_first) {
+      if (pr) stack[top] = r, stack_d2[top++] = dr;
+      if (pl) stack[top] = l, stack_d2[top++] = dl;
+    } else {
+      if (pl) stack[top] = l, stack_d2[top++] = dl;
+      if (pr) stack[top] = r, stack_d2[top++] = dr;
     }
   }
-  return std::max(finest_, best);
+  return best;
+}
+
+double SizingField::min_size_in_box(const Vec3& lo, const Vec3& hi) const {
+  return std::max(finest_, min_size_below(lo, hi, coarsest_, nullptr));
 }
 
 void SizingField::add_sample(const Vec3& p, double size_world) {
@@ -650,7 +686,7 @@ SizingField compute_sizing_field(const SurfaceMesh& surface, const FeatureGraph&
   ray_samples(surface, options, threads, raw, rep);
   curve_samples(surface, features, options, threads, raw);
   curvature_samples(surface, features, options, raw);
-  SizingField field(options.coarsest_world, options.finest_world, options.grading, std::move(raw));
+  SizingField field(options.coarsest_world, options.finest_world, options.grading, std::move(raw), threads);
 
   rep.samples = field.sample_count();
   rep.smallest_world = options.coarsest_world;

@@ -23,7 +23,8 @@
 // its own pair, so big CAD triangles over a thin wall are sampled at about the size they ask.
 // Every sample is clamped to [finest, coarsest]; samples at coarsest are dropped; samples in one small
 // bucket (side <= h / 8) are merged into the smallest one, its size lowered by grading * distance to the
-// others, so the merged field is never coarser than the unmerged one.
+// others, so the merged field is never coarser than the unmerged one; a sample under the cone of a
+// smaller one (h_r + grading |p_s - p_r| <= h_s) is dropped, which changes no query.
 //
 // h(x) = clamp(min_s (h_s + grading * |x - p_s|), finest, coarsest): grading-Lipschitz, so neighbouring
 // cells differ by a bounded ratio. Queries are exact over the samples (a kd-tree with the smallest size
@@ -56,7 +57,7 @@ struct SizingOptions {
   double grading = 0.35;
   // Most thickness/gap rays cast in all (each cast goes both ways and counts once); the first ray of
   // every triangle is always cast, even beyond this. Bounds the time on big flat faces over thin walls.
-  long max_rays = 2'000'000;
+  long max_rays = 1'000'000;
   int thread_count = 0;               // 0 = all hardware threads; the result does not depend on it
 };
 
@@ -86,8 +87,11 @@ class SizingField {
   // An empty field: every query answers coarsest (0 until constructed with sizes).
   SizingField() = default;
   // A field from given samples (tests, or a caller with its own sizes): validates like
-  // compute_sizing_field (hf::OptionError), clamps, drops and merges as described above.
-  SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples);
+  // compute_sizing_field (hf::OptionError), clamps, drops and merges as described above, then drops
+  // the samples that can never give a query's answer (under the cone of a smaller one: exact).
+  // thread_count: 0 = all hardware threads; the result does not depend on it.
+  SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples,
+              int thread_count = 0);
 
   // Smallest target size over the closed box [lo, hi] (conservative: min over samples s of
   // h_s + grading * dist(box, p_s), clamped to [finest, coarsest]).
@@ -114,6 +118,9 @@ class SizingField {
     int count = 0;    // samples in a leaf; 0 for an inner node
   };
   void rebuild();  // puts extra_ into the tree
+  // min(best, min over samples s of h_s + grading * dist(box, p_s)); with `before`, only over the
+  // samples ordered before it, and it returns as soon as the value is <= before's size.
+  double min_size_below(const Vec3& lo, const Vec3& hi, double best, const SizeSample* before) const;
   void build(int at, int b, int e);
 
   double coarsest_ = 0.0, finest_ = 0.0, grading_ = 0.35;
