@@ -27,6 +27,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // samples then lie about 0.75 h apart, so the size between them is at most ~1.15 h (grading 0.35).
 constexpr double kSplitEdgeOverSize = 0.75;
 constexpr int kMaxSplitDepth = 14;
+// A ray's hit is a wall or a gap only if the face hit is within this angle of facing the start face.
+constexpr double kFacingDegrees = 45.0;
+const double kFacingCos = std::cos(kFacingDegrees * kPi / 180.0);
 constexpr long kMaxSamplesPerSegment = 1 << 16;
 // Merge bucket side over the bucket level's base size (a sample moves at most side * sqrt(3)).
 constexpr double kMergeBucketOverSize = 1.0 / 8.0;
@@ -157,12 +160,14 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
       const RayPart& p = parts[i];
       const Vec3 origin = (p.corner[0] + p.corner[1] + p.corner[2]) / 3.0;
       const Vec3& n = normal[p.tri];
-      // The first hit must be the surface seen from the right side (leaving the solid inward,
-      // entering it outward); anything else is a fold or a self-overlap, not a measurement.
+      // A wall or a gap has two roughly facing sides: the face hit must turn at most
+      // kFacingDegrees from facing the start face. That also rejects hits seen from the wrong side
+      // (a fold, a self-overlap), and the other face of an edge a little sharper than 90 degrees,
+      // whose distance along the normal goes to 0 at the edge however thick the part is.
       auto in = bvh.first_hit(origin, -n, t_min, wall_reach, p.tri);
-      if (in.id >= 0 && normal[in.id].dot(-n) > 0.0) res[i].wall = in.t;
+      if (in.id >= 0 && normal[in.id].dot(n) < -kFacingCos) res[i].wall = in.t;
       auto outw = bvh.first_hit(origin, n, t_min, gap_reach, p.tri);
-      if (outw.id >= 0 && normal[outw.id].dot(n) < 0.0) res[i].gap = outw.t;
+      if (outw.id >= 0 && normal[outw.id].dot(n) < -kFacingCos) res[i].gap = outw.t;
     });
     rays += static_cast<long>(parts.size());
 
@@ -341,7 +346,8 @@ void curve_samples(const SurfaceMesh& s, const FeatureGraph& g, const SizingOpti
         const double len = length[curve];
         double along = std::abs(arc_p - (sg.arc_a + (q - sg.a).norm()));
         if (g.curves[curve].closed) along = std::min(along, len - along);
-        if (!(along > 3.0 * d)) return;
+        // The point's own stretch of curve (d and along both ~0, equal up to rounding) never counts.
+        if (!(along > 3.0 * d + 1e-9 * len)) return;
       }
       best.d = d;
       best.q = q;

@@ -18,6 +18,8 @@
 //     the radius of curvature R = w / theta (w: distance between the two face centroids across the
 //     edge) asks h <= R * curvature_angle, along the edge;
 //   - added: add_sample() after construction.
+// A hit counts only if the face hit is within 45 degrees of facing the start face (two sides of a wall
+// or a gap; a knife edge sharper than 45 degrees counts, the other face of a 90-degree edge does not).
 // Rays: one from the centroid of each triangle; a triangle larger than 0.75 times the size its ray asks
 // is split in 4 (midpoint subdivision, breadth first, at most max_rays rays in all) and each part casts
 // its own pair, so big CAD triangles over a thin wall are sampled at about the size they ask.

@@ -162,6 +162,53 @@ TEST(Sizing, SmallChamferCurvesAskHalfTheChamferWidth) {
   EXPECT_EQ(f.size_at({0.3, 0.3, 1.0}), 0.2);
 }
 
+TEST(Sizing, NoSpuriousSizesAtNearlyRightEdgesOrAlongACurve) {
+  // The crank shaft's journal facets meet the cut plane y = 0 at 87.5 degrees: the inward normal of
+  // a facet reaches the cut plane within 23 x of the edge (x from it), which is no wall. Its real
+  // walls are >= 11.9 thick (the collar).
+  SurfaceMesh crank = shapes::generate_shape("crankshaft_quarter");
+  const double diag = bounding_box(crank).diagonal();
+  SizingReport rep;
+  sizing(crank, options(diag / 15, diag / 1000), &rep);
+  EXPECT_GT(rep.thinnest_wall_world, 10.0);
+  EXPECT_GT(rep.smallest_world, 0.5);
+  // A point on a straight curve is at distance ~0 from its own segment, and ~0 along it: that is no
+  // hairpin. The T slot's narrowest features are its 1-thick walls (size 0.25).
+  SurfaceMesh slot = shapes::generate_shape("t_slot_block");
+  const double d2 = bounding_box(slot).diagonal();
+  sizing(slot, options(d2 / 15, d2 / 1000), &rep);
+  EXPECT_GT(rep.smallest_world, 0.2);
+  EXPECT_NEAR(rep.thinnest_wall_world, 1.0, 1e-9);
+}
+
+TEST(Sizing, ClosedCurveThatComesBackAsksItsWidth) {
+  // A stadium-shaped slot through a block: its rim on the top face is one closed curve (the round
+  // ends turn 11.25 degrees per facet: no junction) whose straight sides are 0.04 apart, and 0.6 long.
+  std::vector<shapes::Point2> slot;
+  for (int end = 0; end < 2; ++end)
+    for (int k = 0; k <= 16; ++k) {
+      const double a = kPi * k / 16 + (end ? kPi : 0.0);
+      slot.push_back({0.5 + 0.02 * std::cos(a), (end ? 0.2 : 0.8) + 0.02 * std::sin(a)});
+    }
+  SurfaceMesh s = shapes::extrusion({{0, 0}, {1, 0}, {1, 1}, {0, 1}}, {slot}, 0.0, 1.0);
+  FeatureGraph g = find_features(s);
+  int closed = 0;
+  for (const auto& c : g.curves) closed += c.closed;
+  ASSERT_EQ(closed, 2);
+  SizingOptions o = options(0.1);
+  o.cells_across_gap = 1e-3;  // only the curves speak (the slot is also a 0.04 gap)
+  o.cells_across_wall = 1e-3;
+  SizingReport rep;
+  SizingField f = compute_sizing_field(s, g, o, &rep);
+  EXPECT_GT(rep.limited_by_curve_proximity, 0);
+  EXPECT_EQ(rep.limited_by_gap + rep.limited_by_wall, 0);
+  for (double y : {0.3, 0.5, 0.7}) {
+    EXPECT_LE(f.size_at({0.5, y, 1.0}), 1.2 * 0.04 / 2) << y;  // across the slot
+    EXPECT_GE(f.size_at({0.52, y, 1.0}), 0.8 * 0.04 / 2) << y;
+  }
+  EXPECT_EQ(f.size_at({0.1, 0.1, 0.5}), 0.1);
+}
+
 TEST(Sizing, FieldIsGradedAndBoxQueriesAreExactMinima) {
   const std::vector<fs::P2> outline = {{0, 0},      {1, 0},      {1, 1},     {0.5, 1},
                                        {0.5, 1.5},  {0.45, 1.5}, {0.45, 1},  {0, 1}};
