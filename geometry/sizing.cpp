@@ -23,10 +23,11 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// A triangle part splits while its longest edge exceeds this times the size its ray asks: the
-// samples then lie about 0.75 h apart, so the size between them is at most ~1.15 h (grading 0.35).
-constexpr double kSplitEdgeOverSize = 0.75;
-constexpr int kMaxSplitDepth = 14;
+// A triangle part splits while its longest edge exceeds this times the size its ray asks: every
+// surface point is then within about h / 2 of a ray origin, so the size there is at most ~1.15 h
+// (grading 0.35); inside a wall, between the samples h apart along the rays, at most ~1.25 h.
+constexpr double kSplitEdgeOverSize = 1.0;
+constexpr int kMaxSplitDepth = 40;  // bisections: 2^40 parts, never reached (max_rays)
 // A ray's hit is a wall or a gap only if the face hit is within this angle of facing the start face.
 constexpr double kFacingDegrees = 45.0;
 const double kFacingCos = std::cos(kFacingDegrees * kPi / 180.0);
@@ -121,6 +122,14 @@ void sample_segment(const Vec3& a, const Vec3& b, double h, SizeCause cause, std
 
 // ---- thickness and gaps: rays along the normals ------------------------------------------------------
 
+// A ray that crossed a wall or gap of width w asking size h: samples at most h apart over its first
+// half (the far half is the first half of the rays cast from the other side), and one at the hit.
+void half_ray_samples(const Vec3& origin, const Vec3& direction, double w, double h, SizeCause cause,
+                      std::vector<SizeSample>& out) {
+  sample_segment(origin, origin + 0.5 * w * direction, h, cause, out);
+  out.push_back({origin + w * direction, h, cause});
+}
+
 struct RayPart {
   int tri;
   std::array<Vec3, 3> corner;
@@ -185,13 +194,13 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
         const double t = res[i].wall, h = clamp_size(t / o.cells_across_wall, o);
         thinnest = std::min(thinnest, t);
         asked = std::min(asked, h);
-        sample_segment(origin, origin - t * n, h, SizeCause::wall, out);  // the whole way across
+        half_ray_samples(origin, -n, t, h, SizeCause::wall, out);
       }
       if (std::isfinite(res[i].gap)) {
         const double g = res[i].gap, h = clamp_size(g / o.cells_across_gap, o);
         narrowest = std::min(narrowest, g);
         asked = std::min(asked, h);
-        sample_segment(origin, origin + g * n, h, SizeCause::gap, out);
+        half_ray_samples(origin, n, g, h, SizeCause::gap, out);
       }
       if (!std::isfinite(asked) || asked >= o.coarsest_world || depth >= kMaxSplitDepth) continue;
       const double edge = std::sqrt(std::max({(p.corner[1] - p.corner[0]).squaredNorm(),
@@ -199,7 +208,7 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
                                               (p.corner[0] - p.corner[2]).squaredNorm()}));
       if (edge > kSplitEdgeOverSize * asked) split.push_back({edge / asked, static_cast<long>(i)});
     }
-    const long room = std::max<long>(0, (o.max_rays - rays) / 4);
+    const long room = std::max<long>(0, (o.max_rays - rays) / 2);
     if (static_cast<long>(split.size()) > room) {
       rep.ray_budget_reached = true;
       std::sort(split.begin(), split.end(), [](const Candidate& x, const Candidate& y) {
@@ -209,16 +218,22 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
       split.resize(room);
       std::sort(split.begin(), split.end(), [](const Candidate& x, const Candidate& y) { return x.index < y.index; });
     }
+    // Longest-edge bisection: long thin CAD triangles become well-shaped parts of about the asked
+    // size (a 4-way midpoint split would keep their aspect ratio and oversample across them).
     std::vector<RayPart> next;
-    next.reserve(split.size() * 4);
+    next.reserve(split.size() * 2);
     for (const Candidate& c : split) {
       const RayPart& p = parts[c.index];
-      const Vec3 m01 = 0.5 * (p.corner[0] + p.corner[1]), m12 = 0.5 * (p.corner[1] + p.corner[2]),
-                 m20 = 0.5 * (p.corner[2] + p.corner[0]);
-      next.push_back({p.tri, {p.corner[0], m01, m20}});
-      next.push_back({p.tri, {m01, p.corner[1], m12}});
-      next.push_back({p.tri, {m20, m12, p.corner[2]}});
-      next.push_back({p.tri, {m01, m12, m20}});
+      int k = 0;  // the longest edge runs from corner k to corner k + 1
+      double longest = -1.0;
+      for (int e = 0; e < 3; ++e) {
+        const double len = (p.corner[(e + 1) % 3] - p.corner[e]).squaredNorm();
+        if (len > longest) longest = len, k = e;
+      }
+      const Vec3 &a = p.corner[k], &b = p.corner[(k + 1) % 3], &o3 = p.corner[(k + 2) % 3];
+      const Vec3 m = 0.5 * (a + b);
+      next.push_back({p.tri, {a, m, o3}});
+      next.push_back({p.tri, {m, b, o3}});
     }
     parts = std::move(next);
   }
@@ -482,18 +497,23 @@ SizingField::SizingField(double coarsest_world, double finest_world, double grad
     std::int64_t x, y, z;
     SizeSample s;
   };
-  std::vector<Keyed> keyed;
-  keyed.reserve(samples.size());
-  for (const SizeSample& s : samples) {
-    if (!s.point.allFinite() || std::isnan(s.size_world)) continue;
+  const int threads = thread_count > 0 ? thread_count : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<Keyed> keyed(samples.size());
+  parallel_for(static_cast<long>(samples.size()), threads, [&](long i) {
+    const SizeSample& s = samples[i];
     const double h = std::max(finest_, s.size_world);
-    if (h >= coarsest_) continue;  // constrains nothing
+    if (!s.point.allFinite() || std::isnan(s.size_world) || h >= coarsest_) {  // >= coarsest: constrains nothing
+      keyed[i].level = -1;
+      return;
+    }
     const int level = std::clamp(static_cast<int>(std::floor(std::log2(h / finest_))), 0, 1000);
     const double side = std::ldexp(finest_, level) * kMergeBucketOverSize;
-    keyed.push_back({level, static_cast<std::int64_t>(std::floor(s.point.x() / side)),
-                     static_cast<std::int64_t>(std::floor(s.point.y() / side)),
-                     static_cast<std::int64_t>(std::floor(s.point.z() / side)), {s.point, h, s.cause}});
-  }
+    keyed[i] = {level, static_cast<std::int64_t>(std::floor(s.point.x() / side)),
+                static_cast<std::int64_t>(std::floor(s.point.y() / side)),
+                static_cast<std::int64_t>(std::floor(s.point.z() / side)), {s.point, h, s.cause}};
+  });
+  keyed.erase(std::remove_if(keyed.begin(), keyed.end(), [](const Keyed& k) { return k.level < 0; }), keyed.end());
+  samples = {};
   auto bucket_less = [](const Keyed& u, const Keyed& v) {
     if (u.level != v.level) return u.level < v.level;
     if (u.x != v.x) return u.x < v.x;
@@ -525,7 +545,6 @@ SizingField::SizingField(double coarsest_world, double finest_world, double grad
   // A sample under the cone of a smaller one (h_r + g |p_s - p_r| <= h_s) never sets a query's
   // answer: drop it (exact). Only samples ordered before s may drop it, so of two equal ones one stays.
   std::vector<std::uint8_t> keep(tree_samples_.size(), 1);
-  const int threads = thread_count > 0 ? thread_count : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   parallel_for(static_cast<long>(tree_samples_.size()), threads, [&](long i) {
     const SizeSample& s = tree_samples_[i];
     if (min_size_below(s.point, s.point, s.size_world * (1.0 + 1e-12), &s) <= s.size_world) keep[i] = 0;

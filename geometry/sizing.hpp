@@ -7,7 +7,8 @@
 //
 // The field is a set of size samples (p_s, h_s), each asked by one cause:
 //   - wall: rays from the surface along the inward normal; the first triangle hit at distance t asks
-//     h <= t / cells_across_wall all along the ray (samples at most h apart, both ends included);
+//     h <= t / cells_across_wall along the ray (samples at most h apart over its first half, where the
+//     rays from the other side do not reach, and one at the hit point);
 //   - gap: the same along the outward normal (between bodies, across a slot or a hole, in a cavity),
 //     h <= g / cells_across_gap;
 //   - curve length: a characteristic curve of length L asks h <= L / cells_along_curve along it;
@@ -20,9 +21,10 @@
 //   - added: add_sample() after construction.
 // A hit counts only if the face hit is within 45 degrees of facing the start face (two sides of a wall
 // or a gap; a knife edge sharper than 45 degrees counts, the other face of a 90-degree edge does not).
-// Rays: one from the centroid of each triangle; a triangle larger than 0.75 times the size its ray asks
-// is split in 4 (midpoint subdivision, breadth first, at most max_rays rays in all) and each part casts
-// its own pair, so big CAD triangles over a thin wall are sampled at about the size they ask.
+// Rays: one from the centroid of each triangle; a triangle whose longest edge exceeds the size its ray
+// asks is bisected at that edge (breadth first, at most max_rays rays in all) and each part
+// casts its own pair, so big or long thin CAD triangles over a thin wall are sampled at about the size
+// they ask.
 // Every sample is clamped to [finest, coarsest]; samples at coarsest are dropped; samples in one small
 // bucket (side <= h / 8) are merged into the smallest one, its size lowered by grading * distance to the
 // others, so the merged field is never coarser than the unmerged one; a sample under the cone of a
@@ -59,7 +61,7 @@ struct SizingOptions {
   double grading = 0.35;
   // Most thickness/gap rays cast in all (each cast goes both ways and counts once); the first ray of
   // every triangle is always cast, even beyond this. Bounds the time on big flat faces over thin walls.
-  long max_rays = 1'000'000;
+  long max_rays = 500'000;
   int thread_count = 0;               // 0 = all hardware threads; the result does not depend on it
 };
 
