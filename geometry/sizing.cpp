@@ -23,10 +23,15 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// A triangle part splits while its longest edge exceeds this times the size its ray asks: the
-// samples then lie about 0.75 h apart, so the size between them is at most ~1.15 h (grading 0.35).
-constexpr double kSplitEdgeOverSize = 0.75;
-constexpr int kMaxSplitDepth = 14;
+// A triangle part splits while its longest edge exceeds this times the size its ray asks: every
+// surface point is then within about h / 2 of a ray origin, so the size there is at most ~1.15 h
+// (grading 0.35); inside a wall, between the samples h apart along the rays, at most ~1.25 h.
+constexpr double kSplitEdgeOverSize = 1.0;
+constexpr int kMaxSplitDepth = 40;  // bisections: 2^40 parts, never reached (max_rays)
+// A ray's hit is a wall or a gap only if the face hit is within this angle of facing the start face.
+constexpr double kFacingDegrees = 45.0;
+const double kFacingCos = std::cos(kFacingDegrees * kPi / 180.0);
+constexpr long kMaxSamplesPerSegment = 1 << 16;
 // Merge bucket side over the bucket level's base size (a sample moves at most side * sqrt(3)).
 constexpr double kMergeBucketOverSize = 1.0 / 8.0;
 constexpr int kTreeLeaf = 8;
@@ -111,11 +116,19 @@ double clamp_size(double h, const SizingOptions& o) { return std::clamp(h, o.fin
 // Samples along the segment [a, b] with size h, at most h apart (both ends included).
 void sample_segment(const Vec3& a, const Vec3& b, double h, SizeCause cause, std::vector<SizeSample>& out) {
   const double len = (b - a).norm();
-  const long k = std::min<long>(4096, std::max<long>(1, static_cast<long>(std::ceil(len / h))));
+  const long k = std::min<long>(kMaxSamplesPerSegment, std::max<long>(1, static_cast<long>(std::ceil(len / h))));
   for (long j = 0; j <= k; ++j) out.push_back({a + (b - a) * (static_cast<double>(j) / k), h, cause});
 }
 
 // ---- thickness and gaps: rays along the normals ------------------------------------------------------
+
+// A ray that crossed a wall or gap of width w asking size h: samples at most h apart over its first
+// half (the far half is the first half of the rays cast from the other side), and one at the hit.
+void half_ray_samples(const Vec3& origin, const Vec3& direction, double w, double h, SizeCause cause,
+                      std::vector<SizeSample>& out) {
+  sample_segment(origin, origin + 0.5 * w * direction, h, cause, out);
+  out.push_back({origin + w * direction, h, cause});
+}
 
 struct RayPart {
   int tri;
@@ -156,12 +169,14 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
       const RayPart& p = parts[i];
       const Vec3 origin = (p.corner[0] + p.corner[1] + p.corner[2]) / 3.0;
       const Vec3& n = normal[p.tri];
-      // The first hit must be the surface seen from the right side (leaving the solid inward,
-      // entering it outward); anything else is a fold or a self-overlap, not a measurement.
+      // A wall or a gap has two roughly facing sides: the face hit must turn at most
+      // kFacingDegrees from facing the start face. That also rejects hits seen from the wrong side
+      // (a fold, a self-overlap), and the other face of an edge a little sharper than 90 degrees,
+      // whose distance along the normal goes to 0 at the edge however thick the part is.
       auto in = bvh.first_hit(origin, -n, t_min, wall_reach, p.tri);
-      if (in.id >= 0 && normal[in.id].dot(-n) > 0.0) res[i].wall = in.t;
+      if (in.id >= 0 && normal[in.id].dot(n) < -kFacingCos) res[i].wall = in.t;
       auto outw = bvh.first_hit(origin, n, t_min, gap_reach, p.tri);
-      if (outw.id >= 0 && normal[outw.id].dot(n) < 0.0) res[i].gap = outw.t;
+      if (outw.id >= 0 && normal[outw.id].dot(n) < -kFacingCos) res[i].gap = outw.t;
     });
     rays += static_cast<long>(parts.size());
 
@@ -179,13 +194,13 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
         const double t = res[i].wall, h = clamp_size(t / o.cells_across_wall, o);
         thinnest = std::min(thinnest, t);
         asked = std::min(asked, h);
-        sample_segment(origin, origin - t * n, h, SizeCause::wall, out);  // the whole way across
+        half_ray_samples(origin, -n, t, h, SizeCause::wall, out);
       }
       if (std::isfinite(res[i].gap)) {
         const double g = res[i].gap, h = clamp_size(g / o.cells_across_gap, o);
         narrowest = std::min(narrowest, g);
         asked = std::min(asked, h);
-        sample_segment(origin, origin + g * n, h, SizeCause::gap, out);
+        half_ray_samples(origin, n, g, h, SizeCause::gap, out);
       }
       if (!std::isfinite(asked) || asked >= o.coarsest_world || depth >= kMaxSplitDepth) continue;
       const double edge = std::sqrt(std::max({(p.corner[1] - p.corner[0]).squaredNorm(),
@@ -193,7 +208,7 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
                                               (p.corner[0] - p.corner[2]).squaredNorm()}));
       if (edge > kSplitEdgeOverSize * asked) split.push_back({edge / asked, static_cast<long>(i)});
     }
-    const long room = std::max<long>(0, (o.max_rays - rays) / 4);
+    const long room = std::max<long>(0, (o.max_rays - rays) / 2);
     if (static_cast<long>(split.size()) > room) {
       rep.ray_budget_reached = true;
       std::sort(split.begin(), split.end(), [](const Candidate& x, const Candidate& y) {
@@ -203,16 +218,22 @@ void ray_samples(const SurfaceMesh& s, const SizingOptions& o, int threads, std:
       split.resize(room);
       std::sort(split.begin(), split.end(), [](const Candidate& x, const Candidate& y) { return x.index < y.index; });
     }
+    // Longest-edge bisection: long thin CAD triangles become well-shaped parts of about the asked
+    // size (a 4-way midpoint split would keep their aspect ratio and oversample across them).
     std::vector<RayPart> next;
-    next.reserve(split.size() * 4);
+    next.reserve(split.size() * 2);
     for (const Candidate& c : split) {
       const RayPart& p = parts[c.index];
-      const Vec3 m01 = 0.5 * (p.corner[0] + p.corner[1]), m12 = 0.5 * (p.corner[1] + p.corner[2]),
-                 m20 = 0.5 * (p.corner[2] + p.corner[0]);
-      next.push_back({p.tri, {p.corner[0], m01, m20}});
-      next.push_back({p.tri, {m01, p.corner[1], m12}});
-      next.push_back({p.tri, {m20, m12, p.corner[2]}});
-      next.push_back({p.tri, {m01, m12, m20}});
+      int k = 0;  // the longest edge runs from corner k to corner k + 1
+      double longest = -1.0;
+      for (int e = 0; e < 3; ++e) {
+        const double len = (p.corner[(e + 1) % 3] - p.corner[e]).squaredNorm();
+        if (len > longest) longest = len, k = e;
+      }
+      const Vec3 &a = p.corner[k], &b = p.corner[(k + 1) % 3], &o3 = p.corner[(k + 2) % 3];
+      const Vec3 m = 0.5 * (a + b);
+      next.push_back({p.tri, {a, m, o3}});
+      next.push_back({p.tri, {m, b, o3}});
     }
     parts = std::move(next);
   }
@@ -340,7 +361,8 @@ void curve_samples(const SurfaceMesh& s, const FeatureGraph& g, const SizingOpti
         const double len = length[curve];
         double along = std::abs(arc_p - (sg.arc_a + (q - sg.a).norm()));
         if (g.curves[curve].closed) along = std::min(along, len - along);
-        if (!(along > 3.0 * d)) return;
+        // The point's own stretch of curve (d and along both ~0, equal up to rounding) never counts.
+        if (!(along > 3.0 * d + 1e-9 * len)) return;
       }
       best.d = d;
       best.q = q;
@@ -461,20 +483,13 @@ void curvature_samples(const SurfaceMesh& s, const FeatureGraph& g, const Sizing
     if (std::isfinite(at_vertex[v])) out.push_back({s.vertices[v], at_vertex[v], SizeCause::curvature});
 }
 
-double box_point_distance(const Vec3& lo, const Vec3& hi, const Vec3& p) {
-  double d2 = 0.0;
-  for (int a = 0; a < 3; ++a) {
-    const double d = std::max({lo[a] - p[a], p[a] - hi[a], 0.0});
-    d2 += d * d;
-  }
-  return std::sqrt(d2);
-}
 
 }  // namespace
 
 // ---- the field ---------------------------------------------------------------------------------------
 
-SizingField::SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples)
+SizingField::SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples,
+                         int thread_count)
     : coarsest_(coarsest_world), finest_(finest_world), grading_(grading) {
   validate_field(coarsest_world, finest_world, grading);
   struct Keyed {
@@ -482,18 +497,23 @@ SizingField::SizingField(double coarsest_world, double finest_world, double grad
     std::int64_t x, y, z;
     SizeSample s;
   };
-  std::vector<Keyed> keyed;
-  keyed.reserve(samples.size());
-  for (const SizeSample& s : samples) {
-    if (!s.point.allFinite() || std::isnan(s.size_world)) continue;
+  const int threads = thread_count > 0 ? thread_count : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<Keyed> keyed(samples.size());
+  parallel_for(static_cast<long>(samples.size()), threads, [&](long i) {
+    const SizeSample& s = samples[i];
     const double h = std::max(finest_, s.size_world);
-    if (h >= coarsest_) continue;  // constrains nothing
+    if (!s.point.allFinite() || std::isnan(s.size_world) || h >= coarsest_) {  // >= coarsest: constrains nothing
+      keyed[i].level = -1;
+      return;
+    }
     const int level = std::clamp(static_cast<int>(std::floor(std::log2(h / finest_))), 0, 1000);
     const double side = std::ldexp(finest_, level) * kMergeBucketOverSize;
-    keyed.push_back({level, static_cast<std::int64_t>(std::floor(s.point.x() / side)),
-                     static_cast<std::int64_t>(std::floor(s.point.y() / side)),
-                     static_cast<std::int64_t>(std::floor(s.point.z() / side)), {s.point, h, s.cause}});
-  }
+    keyed[i] = {level, static_cast<std::int64_t>(std::floor(s.point.x() / side)),
+                static_cast<std::int64_t>(std::floor(s.point.y() / side)),
+                static_cast<std::int64_t>(std::floor(s.point.z() / side)), {s.point, h, s.cause}};
+  });
+  keyed.erase(std::remove_if(keyed.begin(), keyed.end(), [](const Keyed& k) { return k.level < 0; }), keyed.end());
+  samples = {};
   auto bucket_less = [](const Keyed& u, const Keyed& v) {
     if (u.level != v.level) return u.level < v.level;
     if (u.x != v.x) return u.x < v.x;
@@ -521,6 +541,19 @@ SizingField::SizingField(double coarsest_world, double finest_world, double grad
     tree_samples_.push_back(rep);
     i = j;
   }
+  rebuild();
+  // A sample under the cone of a smaller one (h_r + g |p_s - p_r| <= h_s) never sets a query's
+  // answer: drop it (exact). Only samples ordered before s may drop it, so of two equal ones one stays.
+  std::vector<std::uint8_t> keep(tree_samples_.size(), 1);
+  parallel_for(static_cast<long>(tree_samples_.size()), threads, [&](long i) {
+    const SizeSample& s = tree_samples_[i];
+    if (min_size_below(s.point, s.point, s.size_world * (1.0 + 1e-12), &s) <= s.size_world) keep[i] = 0;
+  });
+  std::vector<SizeSample> kept;
+  kept.reserve(tree_samples_.size());
+  for (size_t i = 0; i < keep.size(); ++i)
+    if (keep[i]) kept.push_back(tree_samples_[i]);
+  tree_samples_ = std::move(kept);
   rebuild();
 }
 
@@ -576,47 +609,75 @@ void SizingField::build(int at, int b, int e) {
   build(left + 1, mid, e);
 }
 
-double SizingField::min_size_in_box(const Vec3& lo, const Vec3& hi) const {
-  // Every value is h_s + g * dist(box, p_s), computed the same way whatever the traversal, and the
-  // pruning only skips values >= the best: the answer is the exact minimum over all samples.
-  double best = coarsest_;
-  for (const SizeSample& s : extra_) best = std::min(best, s.size_world + grading_ * box_point_distance(lo, hi, s.point));
-  if (!nodes_.empty()) {
-    auto bound = [&](const Node& n) {
-      double d2 = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        const double d = std::max({n.lo[a] - hi[a], lo[a] - n.hi[a], 0.0});
-        d2 += d * d;
+double SizingField::min_size_below(const Vec3& lo, const Vec3& hi, double best, const SizeSample* before) const {
+  // Every value is h_s + g * dist(box, p_s), computed the same way whatever the traversal; the squared
+  // pre-tests are loosened by 1e-9 so rounding never drops the minimiser: the answer is the exact
+  // minimum over all samples (those ordered before `before`, when given), or `best` if none is smaller.
+  auto passes = [&](double h, double d2) {
+    const double r = (best - h) / grading_;
+    return r > 0.0 && d2 < r * r * (1.0 + 1e-9);
+  };
+  auto value = [&](const SizeSample& s) {
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = std::max({lo[a] - s.point[a], s.point[a] - hi[a], 0.0});
+      d2 += d * d;
+    }
+    return passes(s.size_world, d2) ? s.size_world + grading_ * std::sqrt(d2) : kInf;
+  };
+  auto earlier = [](const SizeSample& s, const SizeSample& t) {
+    if (s.size_world != t.size_world) return s.size_world < t.size_world;
+    for (int a = 0; a < 3; ++a)
+      if (s.point[a] != t.point[a]) return s.point[a] < t.point[a];
+    return s.cause < t.cause;
+  };
+  for (const SizeSample& s : extra_)
+    if (!before || earlier(s, *before)) best = std::min(best, value(s));
+  if (nodes_.empty() || (before && best <= before->size_world)) return best;
+  auto node_d2 = [&](const Node& n) {
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = std::max({n.lo[a] - hi[a], lo[a] - n.hi[a], 0.0});
+      d2 += d * d;
+    }
+    return d2;
+  };
+  int stack[128];
+  double stack_d2[128];
+  int top = 0;
+  stack[top] = 0;
+  stack_d2[top++] = node_d2(nodes_[0]);
+  while (top > 0) {
+    --top;
+    const Node& n = nodes_[stack[top]];
+    if (!passes(n.min_size, stack_d2[top])) continue;  // `best` may have dropped since the push
+    if (n.count > 0) {
+      for (int i = n.first; i < n.first + n.count; ++i) {
+        const SizeSample& s = tree_samples_[i];
+        if (s.size_world >= best || (before && !earlier(s, *before))) continue;
+        best = std::min(best, value(s));
+        if (before && best <= before->size_world) return best;  // dominated: enough said
       }
-      return n.min_size + grading_ * std::sqrt(d2);
-    };
-    int stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const Node& n = nodes_[stack[--top]];
-      if (bound(n) >= best) continue;
-      if (n.count > 0) {
-        for (int i = n.first; i < n.first + n.count; ++i) {
-          const SizeSample& s = tree_samples_[i];
-          if (s.size_world >= best) continue;
-          best = std::min(best, s.size_world + grading_ * box_point_distance(lo, hi, s.point));
-        }
-        continue;
-      }
-      const int l = n.first, r = n.first + 1;
-      const double bl = bound(nodes_[l]), br = bound(nodes_[r]);
-      // The more promising child on top of the stack, so it lowers `best` before the other is tried.
-      if (bl <= br) {
-        if (br < best) stack[top++] = r;
-        if (bl < best) stack[top++] = l;
-      } else {
-        if (bl < best) stack[top++] = l;
-        if (br < best) stack[top++] = r;
-      }
+      continue;
+    }
+    const int l = n.first, r = n.first + 1;
+    const double dl = node_d2(nodes_[l]), dr = node_d2(nodes_[r]);
+    const bool pl = passes(nodes_[l].min_size, dl), pr = passes(nodes_[r].min_size, dr);
+    // The more promising child on top of the stack, so it lowers `best` before the other is tried.
+    const bool left_first = nodes_[l].min_size + grading_ * std::sqrt(dl) <= nodes_[r].min_size + grading_ * std::sqrt(dr);
+    if (left_first) {
+      if (pr) stack[top] = r, stack_d2[top++] = dr;
+      if (pl) stack[top] = l, stack_d2[top++] = dl;
+    } else {
+      if (pl) stack[top] = l, stack_d2[top++] = dl;
+      if (pr) stack[top] = r, stack_d2[top++] = dr;
     }
   }
-  return std::max(finest_, best);
+  return best;
+}
+
+double SizingField::min_size_in_box(const Vec3& lo, const Vec3& hi) const {
+  return std::max(finest_, min_size_below(lo, hi, coarsest_, nullptr));
 }
 
 void SizingField::add_sample(const Vec3& p, double size_world) {
@@ -650,7 +711,7 @@ SizingField compute_sizing_field(const SurfaceMesh& surface, const FeatureGraph&
   ray_samples(surface, options, threads, raw, rep);
   curve_samples(surface, features, options, threads, raw);
   curvature_samples(surface, features, options, raw);
-  SizingField field(options.coarsest_world, options.finest_world, options.grading, std::move(raw));
+  SizingField field(options.coarsest_world, options.finest_world, options.grading, std::move(raw), threads);
 
   rep.samples = field.sample_count();
   rep.smallest_world = options.coarsest_world;

@@ -7,7 +7,8 @@
 //
 // The field is a set of size samples (p_s, h_s), each asked by one cause:
 //   - wall: rays from the surface along the inward normal; the first triangle hit at distance t asks
-//     h <= t / cells_across_wall all along the ray (samples at most h apart, both ends included);
+//     h <= t / cells_across_wall along the ray (samples at most h apart over its first half, where the
+//     rays from the other side do not reach, and one at the hit point);
 //   - gap: the same along the outward normal (between bodies, across a slot or a hole, in a cavity),
 //     h <= g / cells_across_gap;
 //   - curve length: a characteristic curve of length L asks h <= L / cells_along_curve along it;
@@ -18,12 +19,16 @@
 //     the radius of curvature R = w / theta (w: distance between the two face centroids across the
 //     edge) asks h <= R * curvature_angle, along the edge;
 //   - added: add_sample() after construction.
-// Rays: one from the centroid of each triangle; a triangle larger than 0.75 times the size its ray asks
-// is split in 4 (midpoint subdivision, breadth first, at most max_rays rays in all) and each part casts
-// its own pair, so big CAD triangles over a thin wall are sampled at about the size they ask.
+// A hit counts only if the face hit is within 45 degrees of facing the start face (two sides of a wall
+// or a gap; a knife edge sharper than 45 degrees counts, the other face of a 90-degree edge does not).
+// Rays: one from the centroid of each triangle; a triangle whose longest edge exceeds the size its ray
+// asks is bisected at that edge (breadth first, at most max_rays rays in all) and each part
+// casts its own pair, so big or long thin CAD triangles over a thin wall are sampled at about the size
+// they ask.
 // Every sample is clamped to [finest, coarsest]; samples at coarsest are dropped; samples in one small
 // bucket (side <= h / 8) are merged into the smallest one, its size lowered by grading * distance to the
-// others, so the merged field is never coarser than the unmerged one.
+// others, so the merged field is never coarser than the unmerged one; a sample under the cone of a
+// smaller one (h_r + grading |p_s - p_r| <= h_s) is dropped, which changes no query.
 //
 // h(x) = clamp(min_s (h_s + grading * |x - p_s|), finest, coarsest): grading-Lipschitz, so neighbouring
 // cells differ by a bounded ratio. Queries are exact over the samples (a kd-tree with the smallest size
@@ -56,7 +61,7 @@ struct SizingOptions {
   double grading = 0.35;
   // Most thickness/gap rays cast in all (each cast goes both ways and counts once); the first ray of
   // every triangle is always cast, even beyond this. Bounds the time on big flat faces over thin walls.
-  long max_rays = 2'000'000;
+  long max_rays = 500'000;
   int thread_count = 0;               // 0 = all hardware threads; the result does not depend on it
 };
 
@@ -86,8 +91,11 @@ class SizingField {
   // An empty field: every query answers coarsest (0 until constructed with sizes).
   SizingField() = default;
   // A field from given samples (tests, or a caller with its own sizes): validates like
-  // compute_sizing_field (hf::OptionError), clamps, drops and merges as described above.
-  SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples);
+  // compute_sizing_field (hf::OptionError), clamps, drops and merges as described above, then drops
+  // the samples that can never give a query's answer (under the cone of a smaller one: exact).
+  // thread_count: 0 = all hardware threads; the result does not depend on it.
+  SizingField(double coarsest_world, double finest_world, double grading, std::vector<SizeSample> samples,
+              int thread_count = 0);
 
   // Smallest target size over the closed box [lo, hi] (conservative: min over samples s of
   // h_s + grading * dist(box, p_s), clamped to [finest, coarsest]).
@@ -114,6 +122,9 @@ class SizingField {
     int count = 0;    // samples in a leaf; 0 for an inner node
   };
   void rebuild();  // puts extra_ into the tree
+  // min(best, min over samples s of h_s + grading * dist(box, p_s)); with `before`, only over the
+  // samples ordered before it, and it returns as soon as the value is <= before's size.
+  double min_size_below(const Vec3& lo, const Vec3& hi, double best, const SizeSample* before) const;
   void build(int at, int b, int e);
 
   double coarsest_ = 0.0, finest_ = 0.0, grading_ = 0.35;
