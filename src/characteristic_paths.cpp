@@ -55,6 +55,38 @@ struct Boundary {
   std::vector<std::pair<int, int>> adj;        // (neighbour, edge)
   std::vector<Vec3> pos;                       // by local id
   double h = 0.0;                              // mean edge length
+  // Local cell size, for adaptive (graded) primitive meshes: each node's longest boundary edge, and
+  // a bucket grid to find the nearest node of a point.
+  std::vector<double> node_h;
+  double bucket = 0.0;
+  std::vector<std::pair<std::uint64_t, int>> buckets;  // (bucket key, node), sorted
+
+  static std::uint64_t key_of(long i, long j, long k) {
+    constexpr long kOff = 1L << 20;
+    return static_cast<std::uint64_t>(i + kOff) | static_cast<std::uint64_t>(j + kOff) << 21 |
+           static_cast<std::uint64_t>(k + kOff) << 42;
+  }
+  // The local cell size at p: node_h of the nearest boundary node within a bucket or two; h if none.
+  double h_near(const Vec3& p) const {
+    if (buckets.empty() || !(bucket > 0.0)) return h;
+    const long i = static_cast<long>(std::floor(p.x() / bucket)), j = static_cast<long>(std::floor(p.y() / bucket)),
+               k = static_cast<long>(std::floor(p.z() / bucket));
+    double best = kInf, size = h;
+    for (long dk = -1; dk <= 1; ++dk)
+      for (long dj = -1; dj <= 1; ++dj)
+        for (long di = -1; di <= 1; ++di) {
+          const std::uint64_t key = key_of(i + di, j + dj, k + dk);
+          auto it = std::lower_bound(buckets.begin(), buckets.end(), std::make_pair(key, -1));
+          for (; it != buckets.end() && it->first == key; ++it) {
+            const double d = (pos[it->second] - p).squaredNorm();
+            if (d < best) {
+              best = d;
+              size = node_h[it->second];
+            }
+          }
+        }
+    return size;
+  }
 
   int find_edge(int u, int v) const {
     for (int i = adj_begin[u]; i < adj_begin[u + 1]; ++i)
@@ -156,6 +188,24 @@ Boundary make_boundary(const HexMesh& mesh) {
     total += (B.pos[B.edges[e].a] - B.pos[B.edges[e].b]).norm();
   }
   B.h = total / static_cast<double>(B.edges.size());
+  B.node_h.assign(n, 0.0);
+  double longest = 0.0;
+  for (const auto& e : B.edges) {
+    const double l = (B.pos[e.a] - B.pos[e.b]).norm();
+    B.node_h[e.a] = std::max(B.node_h[e.a], l);
+    B.node_h[e.b] = std::max(B.node_h[e.b], l);
+    longest = std::max(longest, l);
+  }
+  B.bucket = 2.0 * longest;
+  if (B.bucket > 0.0) {
+    B.buckets.reserve(n);
+    for (int u = 0; u < n; ++u)
+      B.buckets.emplace_back(Boundary::key_of(static_cast<long>(std::floor(B.pos[u].x() / B.bucket)),
+                                              static_cast<long>(std::floor(B.pos[u].y() / B.bucket)),
+                                              static_cast<long>(std::floor(B.pos[u].z() / B.bucket))),
+                             u);
+    std::sort(B.buckets.begin(), B.buckets.end());
+  }
   return B;
 }
 
@@ -304,15 +354,15 @@ class Router {
   // Cheapest chain s -> t of free nodes and unused edges inside the tube around `piece`
   // (widened when needed); empty if none. first_hop / last_hop (or -1): the node the chain must
   // take right after s / right before t (the edge a junction reserved for this curve).
-  std::vector<int> route(const Polyline& piece, int s, int t, int first_hop, int last_hop) {
+  std::vector<int> route(const Polyline& piece, int s, int t, int first_hop, int last_hop, double h) {
     if (first_hop >= 0 && first_hop == t) {
       const int e = B_.find_edge(s, t);
       if (e >= 0 && !edge_used_[e] && (last_hop < 0 || last_hop == s)) return {s, t};
       return {};
     }
-    double radius = opt_.tube_radius_cells * B_.h;
+    double radius = opt_.tube_radius_cells * h;
     for (int widen = 0; widen <= 3; ++widen, radius *= 2.0) {
-      auto p = dijkstra(piece, s, t, radius, first_hop, last_hop);
+      auto p = dijkstra(piece, s, t, radius, first_hop, last_hop, h);
       if (!p.empty()) return p;
     }
     return {};
@@ -338,7 +388,7 @@ class Router {
   }
 
  private:
-  std::vector<int> dijkstra(const Polyline& piece, int s, int t, double radius, int first_hop, int last_hop) {
+  std::vector<int> dijkstra(const Polyline& piece, int s, int t, double radius, int first_hop, int last_hop, double h) {
     const SegmentHash hash(piece, radius);
     ++stamp_;
     auto node_d = [&](int u) {
@@ -352,7 +402,7 @@ class Router {
       return u == t || u == first_hop || u == last_hop || (owner_[u] == kFree && node_d(u) <= radius);
     };
     const int ns = opt_.samples_per_edge;
-    const double w = opt_.length_weight * B_.h * B_.h;
+    const double w = opt_.length_weight * h * h;
     auto edge_cost = [&](int u, int v) {
       const Vec3& a = B_.pos[u];
       const Vec3& b = B_.pos[v];
@@ -560,7 +610,7 @@ std::vector<int> choose_junction_nodes(const Boundary& B, const std::vector<Vec3
       const int u = near[i].second;
       const double fit = fit_ends_to_node(B, u, ends[j], [](size_t, int) { return true; }, pick);
       if (fit == -kInf) continue;
-      all.push_back({std::sqrt(near[i].first) / B.h + (k - fit), j, u});
+      all.push_back({std::sqrt(near[i].first) / B.h_near(junction_pos[j]) + (k - fit), j, u});
     }
   }
   std::sort(all.begin(), all.end(), [](const Cand& a, const Cand& b) {
@@ -596,7 +646,16 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
   // Curves shorter than min_curve_length_cells are not routed: a chain of whole edges cannot follow
   // them, and pinning their ends (less than a cell apart) crushes the hexes between.
   std::vector<char> too_short(ncurves, 0);
-  for (int c = 0; c < ncurves; ++c) too_short[c] = curves[c].line.length < opt.min_curve_length_cells * B.h ? 1 : 0;
+  // Each curve's cell size: the largest near it (a graded mesh has several; uniform: all equal).
+  std::vector<double> curve_h(ncurves, B.h);
+  for (int c = 0; c < ncurves; ++c) {
+    const Polyline& pl = curves[c].line;
+    double hc = 0.0;
+    constexpr int kSamples = 16;
+    for (int k = 0; k <= kSamples; ++k) hc = std::max(hc, B.h_near(pl.at(pl.length * k / kSamples)));
+    if (hc > 0.0) curve_h[c] = hc;
+  }
+  for (int c = 0; c < ncurves; ++c) too_short[c] = curves[c].line.length < opt.min_curve_length_cells * curve_h[c] ? 1 : 0;
   // Curve ends at each junction: (curve, end 0 = start / 1 = end). A junction gets a node unless
   // every curve that ends there is too short.
   std::vector<std::vector<std::pair<int, int>>> slots(njunctions);
@@ -613,7 +672,8 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
   for (int j = 0; j < njunctions; ++j) wanted[j] = !ends_any[j] || ends_routed[j];
   std::vector<JunctionEnds> ends;
   for (int j = 0; j < njunctions; ++j)
-    ends.push_back(junction_ends(slots[j], curves, junction_pos[j], junction_normal[j], junction_fan[j], B.h));
+    ends.push_back(junction_ends(slots[j], curves, junction_pos[j], junction_normal[j], junction_fan[j],
+                                 B.h_near(junction_pos[j])));
   at.junction_node = choose_junction_nodes(B, junction_pos, ends, wanted);
   for (int j = 0; j < njunctions; ++j) {
     if (!wanted[j]) continue;
@@ -653,7 +713,7 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
     if (too_short[c]) {
       at.routing_failures.push_back({PathFailureKind::ShorterThanCell, c, -1, -1,
                                      "curve " + std::to_string(c) + " (middle at " + fmt(pl.at(0.5 * L)) + ") is " +
-                                         fmt(L / B.h) + " cells long: not routed"});
+                                         fmt(L / curve_h[c]) + " cells long: not routed"});
       continue;
     }
     // Anchors (arc length, node) and whether the path closes on itself.
@@ -696,7 +756,7 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
       // A curved open curve (an arc, a bend) is routed in thirds so that a tube around it cannot
       // short-cut across the bend.
       const double chord = (pl.p.back() - pl.p.front()).norm();
-      if (L > 1.05 * chord + B.h) {
+      if (L > 1.05 * chord + curve_h[c]) {
         interior_anchor(L / 3.0);
         interior_anchor(2.0 * L / 3.0);
       }
@@ -714,7 +774,7 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
         const double t1 = (closed && k + 1 == anchors.size()) ? L : b.first;
         const Polyline piece = sub_polyline(pl, a.first, t1);
         const auto p = router.route(piece, a.second, b.second, k == 0 ? hop[c][0] : -1,
-                                    k + 1 == pieces ? hop[c][1] : -1);
+                                    k + 1 == pieces ? hop[c][1] : -1, curve_h[c]);
         if (p.empty()) {
           ok = false;
           break;
@@ -728,8 +788,9 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
     }
     double far = 0.0;
     if (ok && opt.max_path_distance_cells > 0.0) {
-      far = projected_path_distance(B, nodes, closed, in, c, junction_pos, domain, opt.hausdorff_spacing_cells * B.h);
-      if (far <= opt.max_path_distance_cells * B.h) far = 0.0;
+      far = projected_path_distance(B, nodes, closed, in, c, junction_pos, domain,
+                                    opt.hausdorff_spacing_cells * curve_h[c]);
+      if (far <= opt.max_path_distance_cells * curve_h[c]) far = 0.0;
       ok = far == 0.0;
     }
     if (!ok) {
@@ -745,7 +806,7 @@ Attempt route_all(const Boundary& B, const std::vector<CurveInput>& curves, cons
       if (far > 0.0)
         at.routing_failures.push_back({PathFailureKind::FarFromCurve, c, -1, -1,
                                        "the path of curve " + std::to_string(c) + " (middle at " + fmt(mid) +
-                                           ") would end " + fmt(far / B.h) + " cells from it: dropped"});
+                                           ") would end " + fmt(far / curve_h[c]) + " cells from it: dropped"});
       else
         at.routing_failures.push_back({PathFailureKind::NoPath, c, -1, -1,
                                        "no path of free boundary edges for curve " + std::to_string(c) +
@@ -1121,7 +1182,7 @@ CharacteristicNodes select_characteristic_nodes(HexMesh& mesh, const Domain& dom
         double t = 0.0;
         curves[c].line.distance(mesh.positions[v], &t);
         run_max = std::max(run_max, t);
-        if (run_max - t > 1.5 * B.h) {
+        if (run_max - t > 1.5 * B.h_near(mesh.positions[v])) {
           rep.failures.push_back({PathFailureKind::DoublesBack, c, -1, -1,
                                   "path of curve " + std::to_string(c) + " runs backwards at " +
                                       fmt(mesh.positions[v])});
@@ -1144,7 +1205,7 @@ CharacteristicNodes select_characteristic_nodes(HexMesh& mesh, const Domain& dom
       const double ends = pl.closed ? 0.0 : (pl.p.back() - pl.p.front()).norm();
       rep.unresolved.push_back({c, pl.length, ends});
       const double span = loop || ends <= 0.0 ? pl.length / 3.0 : ends;
-      const double suggestion = std::min(0.5 * span, 0.5 * B.h);
+      const double suggestion = std::min(0.5 * span, 0.5 * B.h_near(pl.at(0.5 * pl.length)));
       if (suggestion > 0.0 && (rep.suggested_cell_size_world == 0.0 || suggestion < rep.suggested_cell_size_world))
         rep.suggested_cell_size_world = suggestion;
       continue;

@@ -353,7 +353,13 @@ RefinedGrid refine_grid(const GridSpec& grid, const RefinementOptions& options, 
           const Vec3 lo = cell_lo(0, c);
           if (wants(0, lo, lo + Vec3::Constant(h[0]))) want[0].push_back(pack(i, j, k));
         }
-    refined_total += static_cast<long>(want[0].size()) * 27;
+    const long base = grid.cell_count();
+    auto over_budget = [&](size_t more) { return base + refined_total + static_cast<long>(more) * 26 > options.max_cells; };
+    if (over_budget(want[0].size())) {
+      want[0].clear();
+      rep.stopped_at_max_cells = true;
+    }
+    refined_total += static_cast<long>(want[0].size()) * 26;
     for (int l = 1; l < L && !rep.stopped_at_max_cells; ++l) {
       for (std::uint64_t parent : want[l - 1]) {
         const Point p = unpack(parent);
@@ -365,13 +371,12 @@ RefinedGrid refine_grid(const GridSpec& grid, const RefinementOptions& options, 
               if (wants(l, lo, lo + Vec3::Constant(h[l]))) want[l].push_back(pack(c[0], c[1], c[2]));
             }
       }
-      if (refined_total + static_cast<long>(want[l].size()) * 27 > options.max_cells) {
+      if (over_budget(want[l].size())) {
         want[l].clear();
         rep.stopped_at_max_cells = true;
-        for (int m = l + 1; m < L; ++m) want[m].clear();
         break;
       }
-      refined_total += static_cast<long>(want[l].size()) * 27;
+      refined_total += static_cast<long>(want[l].size()) * 26;
     }
   }
 

@@ -289,6 +289,15 @@ void adaptive_primitive_mesh(const SurfaceMesh& surface, PipelineResult& r, cons
   so.finest_world = finest;
   so.thread_count = o.threads;
   SizingField sizing = compute_sizing_field(surface, r.features, so, &r.sizing);
+  {
+    const SizingReport& z = r.sizing;
+    report_progress(progress, "sizing", 1.0,
+                    std::to_string(z.samples) + " samples (wall " + std::to_string(z.limited_by_wall) + ", gap " +
+                        std::to_string(z.limited_by_gap) + ", curves " + std::to_string(z.limited_by_curve) + " of which proximity " +
+                        std::to_string(z.limited_by_curve_proximity) + ", curvature " + std::to_string(z.limited_by_curvature) +
+                        "); smallest " + fmt(z.smallest_world) + ", thinnest wall " + fmt(z.thinnest_wall_world) +
+                        ", narrowest gap " + fmt(z.narrowest_gap_world));
+  }
   clock.lap("sizing");
 
   // The field answers the classification's fast path and the envelope's rays: at the coarsest cell's
