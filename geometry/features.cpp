@@ -205,6 +205,184 @@ std::vector<int> edge_path(const SurfaceMesh& s, const EdgeTable& et, int a, int
   return path;
 }
 
+// The graph of a set of sharp edges: curves chained at vertices of sharp degree 2, junctions, patches
+// flood-filled across smooth edges (the header's numbering rules).
+struct Chained {
+  FeatureGraph graph;
+  std::vector<std::vector<int>> curve_edges;  // per curve: its surface edges in order
+  int isolated_end_points = 0;
+  int closed_curves = 0;
+};
+
+Chained chain(const SurfaceMesh& surface, const EdgeTable& et, const std::vector<char>& sharp,
+              const std::vector<char>& forced_corner, const std::vector<char>& used) {
+  const int nv = static_cast<int>(surface.vertices.size());
+  const int nt = static_cast<int>(surface.triangles.size());
+  Chained out;
+
+  // Patches: flood fill across smooth edges, seeded at the lowest unassigned triangle.
+  out.graph.patch_of_triangle.assign(nt, -1);
+  std::vector<int> stack;
+  for (int seed = 0; seed < nt; ++seed) {
+    if (out.graph.patch_of_triangle[seed] >= 0) continue;
+    const int patch = out.graph.patch_count++;
+    out.graph.patch_of_triangle[seed] = patch;
+    stack.assign(1, seed);
+    while (!stack.empty()) {
+      int t = stack.back();
+      stack.pop_back();
+      for (int e : et.tri_edges[t]) {
+        if (e < 0 || sharp[e]) continue;
+        for (int k = et.tri_start[e]; k < et.tri_start[e + 1]; ++k) {
+          int u = et.tris[k];
+          if (out.graph.patch_of_triangle[u] < 0) {
+            out.graph.patch_of_triangle[u] = patch;
+            stack.push_back(u);
+          }
+        }
+      }
+    }
+  }
+
+  // Sharp adjacency per vertex, ascending neighbour id.
+  std::vector<std::vector<std::pair<int, int>>> adj(nv);  // (neighbour, edge)
+  for (int e = 0; e < et.count(); ++e) {
+    if (!sharp[e]) continue;
+    adj[et.ends[e][0]].push_back({et.ends[e][1], e});
+    adj[et.ends[e][1]].push_back({et.ends[e][0], e});
+  }
+  for (auto& a : adj) std::sort(a.begin(), a.end());
+
+  std::vector<int> junction_of(nv, -1);
+  for (int v = 0; v < nv; ++v) {
+    if (!used[v]) continue;
+    if (adj[v].size() >= 3 || forced_corner[v]) {
+      junction_of[v] = static_cast<int>(out.graph.junctions.size());
+      out.graph.junctions.push_back({v, {}});
+    }
+  }
+  auto is_end = [&](int v) { return junction_of[v] >= 0 || adj[v].size() == 1; };
+
+  std::vector<char> edge_used(et.count(), 0);
+  auto trace = [&](int start, int first_edge) {
+    CharacteristicCurve c;
+    c.vertices.push_back(start);
+    std::vector<int> edges{first_edge};
+    edge_used[first_edge] = 1;
+    int prev_edge = first_edge;
+    int cur = et.other(first_edge, start);
+    while (true) {
+      if (is_end(cur)) {
+        c.vertices.push_back(cur);
+        break;
+      }
+      if (cur == start) break;  // closed loop back at its start
+      c.vertices.push_back(cur);
+      // cur has sharp degree 2: continue along the edge we did not arrive by.
+      int next = adj[cur][0].second == prev_edge ? adj[cur][1].second : adj[cur][0].second;
+      edge_used[next] = 1;
+      edges.push_back(next);
+      prev_edge = next;
+      cur = et.other(next, cur);
+    }
+    c.closed = !is_end(start);
+    if (!c.closed) {
+      c.start_junction = junction_of[c.vertices.front()];
+      c.end_junction = junction_of[c.vertices.back()];
+      out.isolated_end_points += (c.start_junction < 0) + (c.end_junction < 0);
+    } else {
+      ++out.closed_curves;
+    }
+    const int a = c.vertices[0], b = c.vertices[1];
+    for (int k = et.tri_start[first_edge]; k < et.tri_start[first_edge + 1]; ++k) {
+      int t = et.tris[k];
+      if (c.patch_left < 0 && holds_directed(surface.triangles[t], a, b)) c.patch_left = out.graph.patch_of_triangle[t];
+      if (c.patch_right < 0 && holds_directed(surface.triangles[t], b, a)) c.patch_right = out.graph.patch_of_triangle[t];
+    }
+    const int id = static_cast<int>(out.graph.curves.size());
+    if (c.start_junction >= 0) out.graph.junctions[c.start_junction].curves.push_back(id);
+    if (c.end_junction >= 0) out.graph.junctions[c.end_junction].curves.push_back(id);
+    out.graph.curves.push_back(std::move(c));
+    out.curve_edges.push_back(std::move(edges));
+  };
+
+  for (size_t j = 0; j < out.graph.junctions.size(); ++j) {
+    const int v = out.graph.junctions[j].vertex;
+    for (auto [w, e] : adj[v])
+      if (!edge_used[e]) trace(v, e);
+  }
+  for (int v = 0; v < nv; ++v)
+    if (junction_of[v] < 0 && adj[v].size() == 1 && !edge_used[adj[v][0].second]) trace(v, adj[v][0].second);
+  for (int v = 0; v < nv; ++v)
+    if (!adj[v].empty() && !edge_used[adj[v][0].second]) trace(v, adj[v][0].second);
+
+  return out;
+}
+
+// ---- noise filter --------------------------------------------------------------------------------
+
+// What the noise filter knows about one curve.
+struct CurveMeasure {
+  double length_world = 0.0;
+  int edges = 0;
+  bool judgeable = true;         // false if an edge is a border, non-manifold or from the feature file
+  double mean_degrees = 0.0;     // length-weighted mean dihedral angle along the curve
+  double min_degrees = 180.0;
+  double spread_degrees = 0.0;   // length-weighted standard deviation of the dihedral angle
+  double roughness_degrees = 0.0;  // mean dihedral angle of the smooth edges of the triangles beside it
+  int isolated_ends = 0;         // 0, 1 or 2 (0 for a closed curve)
+  bool closed = false;
+};
+
+struct NoiseScale {
+  double median_edge_world = 0.0;
+  double diagonal_world = 0.0;
+};
+
+CurveMeasure measure_curve(const SurfaceMesh& surface, const EdgeTable& et, const CharacteristicCurve& curve,
+                           const std::vector<int>& edges, const std::vector<char>& sharp,
+                           const std::vector<double>& dihedral, const std::vector<double>& edge_length) {
+  CurveMeasure m;
+  m.edges = static_cast<int>(edges.size());
+  m.closed = curve.closed;
+  m.isolated_ends = curve.closed ? 0 : (curve.start_junction < 0) + (curve.end_junction < 0);
+  double sum = 0.0, sum2 = 0.0, rough = 0.0;
+  int rough_count = 0;
+  for (int e : edges) {
+    const double l = edge_length[e];
+    m.length_world += l;
+    if (dihedral[e] < 0.0) m.judgeable = false;
+    sum += l * dihedral[e];
+    sum2 += l * dihedral[e] * dihedral[e];
+    m.min_degrees = std::min(m.min_degrees, dihedral[e]);
+    for (int k = et.tri_start[e]; k < et.tri_start[e + 1]; ++k)
+      for (int f : et.tri_edges[et.tris[k]])
+        if (f >= 0 && !sharp[f] && dihedral[f] >= 0.0) {
+          rough += dihedral[f];
+          ++rough_count;
+        }
+  }
+  (void)surface;
+  if (m.length_world > 0.0) {
+    m.mean_degrees = sum / m.length_world;
+    m.spread_degrees = std::sqrt(std::max(0.0, sum2 / m.length_world - m.mean_degrees * m.mean_degrees));
+  }
+  if (rough_count > 0) m.roughness_degrees = rough / rough_count;
+  return m;
+}
+
+bool is_noise(const CurveMeasure& m, const NoiseScale& scale, const FeatureOptions& o) {
+  if (!m.judgeable) return false;
+  const double roughness_ratio = m.mean_degrees > 0.0 ? m.roughness_degrees / m.mean_degrees : 1.0;
+  if (m.isolated_ends > 0) {
+    const bool long_enough = m.length_world >= o.noise_isolated_min_length_relative * scale.diagonal_world;
+    const bool clean = roughness_ratio <= o.noise_clean_roughness_ratio;
+    return !(long_enough && clean);
+  }
+  if (m.closed && m.edges < o.noise_closed_min_edges) return true;
+  return roughness_ratio > o.noise_rough_roughness_ratio;
+}
+
 }  // namespace
 
 FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& options, FeatureReport* report) {
@@ -262,6 +440,7 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
   }
 
   std::vector<char> forced_corner(nv, 0);
+  std::vector<char> user_sharp(et.count(), 0);  // made sharp by a feature-file `add`
   if (!options.feature_file.empty()) {
     const std::string& file = options.feature_file;
     const double tol = options.snap_tolerance_relative * bounding_box(surface).diagonal();
@@ -293,6 +472,7 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
                          "line " + std::to_string(ed.line));
       const char value = ed.kind == EditKind::Add ? 1 : 0;
       for (int e : path) {
+        user_sharp[e] = value;  // the file's word wins over the noise filter
         if (sharp[e] == value) continue;
         sharp[e] = value;
         ++(value ? rep.edges_added : rep.edges_removed);
@@ -300,103 +480,49 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
     }
   }
 
-  FeatureGraph g;
-
-  // Patches: flood fill across smooth edges, seeded at the lowest unassigned triangle.
-  g.patch_of_triangle.assign(nt, -1);
-  std::vector<int> stack;
-  for (int seed = 0; seed < nt; ++seed) {
-    if (g.patch_of_triangle[seed] >= 0) continue;
-    const int patch = g.patch_count++;
-    g.patch_of_triangle[seed] = patch;
-    stack.assign(1, seed);
-    while (!stack.empty()) {
-      int t = stack.back();
-      stack.pop_back();
-      for (int e : et.tri_edges[t]) {
-        if (e < 0 || sharp[e]) continue;
-        for (int k = et.tri_start[e]; k < et.tri_start[e + 1]; ++k) {
-          int u = et.tris[k];
-          if (g.patch_of_triangle[u] < 0) {
-            g.patch_of_triangle[u] = patch;
-            stack.push_back(u);
-          }
-        }
+  Chained chained = chain(surface, et, sharp, forced_corner, used);
+  if (options.drop_noise_curves) {
+    // Dihedral angles, for the edges the filter may judge (manifold, both normals defined).
+    std::vector<double> dihedral(et.count(), -1.0);  // -1: never noise (border, non-manifold, degenerate)
+    std::vector<double> edge_length(et.count());
+    for (int e = 0; e < et.count(); ++e) {
+      edge_length[e] = (surface.vertices[et.ends[e][0]] - surface.vertices[et.ends[e][1]]).norm();
+      if (et.tri_start[e + 1] - et.tri_start[e] != 2) continue;
+      const Vec3& n0 = normal[et.tris[et.tri_start[e]]];
+      const Vec3& n1 = normal[et.tris[et.tri_start[e] + 1]];
+      if (n0.squaredNorm() > 0.0 && n1.squaredNorm() > 0.0)
+        dihedral[e] = std::acos(std::clamp(n0.dot(n1), -1.0, 1.0)) * 180.0 / kPi;
+    }
+    for (int e = 0; e < et.count(); ++e)
+      if (user_sharp[e]) dihedral[e] = -1.0;
+    std::vector<double> sorted = edge_length;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    NoiseScale scale;
+    scale.median_edge_world = sorted[sorted.size() / 2];
+    scale.diagonal_world = bounding_box(surface).diagonal();
+    rep.median_edge_length_world = scale.median_edge_world;
+    // Dropping a curve can dissolve a junction and leave its neighbours shorter-ended or isolated, so
+    // judge again until nothing changes (each round only removes sharp edges: it terminates).
+    for (int round = 0; round < options.noise_max_rounds; ++round) {
+      int dropped = 0;
+      for (size_t c = 0; c < chained.graph.curves.size(); ++c) {
+        const CurveMeasure m =
+            measure_curve(surface, et, chained.graph.curves[c], chained.curve_edges[c], sharp, dihedral, edge_length);
+        if (!is_noise(m, scale, options)) continue;
+        for (int e : chained.curve_edges[c]) sharp[e] = 0;
+        ++dropped;
+        ++rep.noise_curves_dropped;
+        rep.noise_total_length_world += m.length_world;
+        rep.noise_longest_world = std::max(rep.noise_longest_world, m.length_world);
       }
+      if (dropped == 0) break;
+      chained = chain(surface, et, sharp, forced_corner, used);
     }
   }
-
-  // Sharp adjacency per vertex, ascending neighbour id.
-  std::vector<std::vector<std::pair<int, int>>> adj(nv);  // (neighbour, edge)
-  for (int e = 0; e < et.count(); ++e) {
-    if (!sharp[e]) continue;
-    adj[et.ends[e][0]].push_back({et.ends[e][1], e});
-    adj[et.ends[e][1]].push_back({et.ends[e][0], e});
-  }
-  for (auto& a : adj) std::sort(a.begin(), a.end());
-
-  std::vector<int> junction_of(nv, -1);
-  for (int v = 0; v < nv; ++v) {
-    if (!used[v]) continue;
-    if (adj[v].size() >= 3 || forced_corner[v]) {
-      junction_of[v] = static_cast<int>(g.junctions.size());
-      g.junctions.push_back({v, {}});
-    }
-  }
-  auto is_end = [&](int v) { return junction_of[v] >= 0 || adj[v].size() == 1; };
-
-  std::vector<char> edge_used(et.count(), 0);
-  auto trace = [&](int start, int first_edge) {
-    CharacteristicCurve c;
-    c.vertices.push_back(start);
-    edge_used[first_edge] = 1;
-    int prev_edge = first_edge;
-    int cur = et.other(first_edge, start);
-    while (true) {
-      if (is_end(cur)) {
-        c.vertices.push_back(cur);
-        break;
-      }
-      if (cur == start) break;  // closed loop back at its start
-      c.vertices.push_back(cur);
-      // cur has sharp degree 2: continue along the edge we did not arrive by.
-      int next = adj[cur][0].second == prev_edge ? adj[cur][1].second : adj[cur][0].second;
-      edge_used[next] = 1;
-      prev_edge = next;
-      cur = et.other(next, cur);
-    }
-    c.closed = !is_end(start);
-    if (!c.closed) {
-      c.start_junction = junction_of[c.vertices.front()];
-      c.end_junction = junction_of[c.vertices.back()];
-      rep.isolated_end_points += (c.start_junction < 0) + (c.end_junction < 0);
-    } else {
-      ++rep.closed_curves;
-    }
-    const int a = c.vertices[0], b = c.vertices[1];
-    for (int k = et.tri_start[first_edge]; k < et.tri_start[first_edge + 1]; ++k) {
-      int t = et.tris[k];
-      if (c.patch_left < 0 && holds_directed(surface.triangles[t], a, b)) c.patch_left = g.patch_of_triangle[t];
-      if (c.patch_right < 0 && holds_directed(surface.triangles[t], b, a)) c.patch_right = g.patch_of_triangle[t];
-    }
-    const int id = static_cast<int>(g.curves.size());
-    if (c.start_junction >= 0) g.junctions[c.start_junction].curves.push_back(id);
-    if (c.end_junction >= 0) g.junctions[c.end_junction].curves.push_back(id);
-    g.curves.push_back(std::move(c));
-  };
-
-  for (size_t j = 0; j < g.junctions.size(); ++j) {
-    const int v = g.junctions[j].vertex;
-    for (auto [w, e] : adj[v])
-      if (!edge_used[e]) trace(v, e);
-  }
-  for (int v = 0; v < nv; ++v)
-    if (junction_of[v] < 0 && adj[v].size() == 1 && !edge_used[adj[v][0].second]) trace(v, adj[v][0].second);
-  for (int v = 0; v < nv; ++v)
-    if (!adj[v].empty() && !edge_used[adj[v][0].second]) trace(v, adj[v][0].second);
-
+  rep.isolated_end_points = chained.isolated_end_points;
+  rep.closed_curves = chained.closed_curves;
   if (report) *report = rep;
-  return g;
+  return std::move(chained.graph);
 }
 
 }  // namespace hf

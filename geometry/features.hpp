@@ -57,6 +57,15 @@ struct FeatureOptions {
   // How far a feature-file point may be from the vertex it names, relative to the bounding-box
   // diagonal (catches wrong units or a file written for another surface).
   double snap_tolerance_relative = 0.01;
+
+  // Noise curves (see "Noise filter" above): drop the curves that are triangulation noise.
+  bool drop_noise_curves = true;
+  int noise_max_rounds = 4;
+  double noise_isolated_min_length_relative = 0.05;
+  double noise_clean_roughness_ratio = 0.1;
+  double noise_rough_roughness_ratio = 0.2;
+  int noise_closed_min_edges = 6;
+  
 };
 
 // What find_features saw, for the stage report.
@@ -70,6 +79,11 @@ struct FeatureReport {
   int corners_forced = 0;       // `corner` lines
   int isolated_end_points = 0;  // open-curve ends that are no junction
   int closed_curves = 0;
+  // Noise filter (zero when it is off).
+  int noise_curves_dropped = 0;          // curves judged noise (their edges made smooth)
+  double noise_longest_world = 0.0;      // length of the longest of them, world units
+  double noise_total_length_world = 0.0; // their summed length, world units
+  double median_edge_length_world = 0.0; // the input's typical edge length the filter compared with
 };
 
 // Throws hf::OptionError for an angle outside (0, 180) or a negative tolerance, hf::IoError if the

@@ -37,6 +37,12 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.features.angle_degrees = parse_number_option("feature-angle", s, 1e-9, 180.0 - 1e-9);
       });
+  add("keep-all-curves", "BOOL", "keep every curve the angle rule finds; default false: curves judged "
+                               "triangulation noise (short, barely and unsteadily sharp, on a rough surface) "
+                               "are dropped and their edges made smooth",
+      [](PipelineOptions& o, const std::string& s) {
+        o.features.drop_noise_curves = !parse_bool_option("keep-all-curves", s);
+      });
   add("feature-file", "FILE", "feature file adding/removing sharp edges and marking corners (see README)",
       [](PipelineOptions& o, const std::string& s) { o.features.feature_file = s; });
   // Primitive mesh

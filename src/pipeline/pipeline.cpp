@@ -280,7 +280,7 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   require_valid_surface(r.surface_report, source);
   clock.lap("check");
   report_progress(progress, "features", 0.0);
-  r.features = find_features(surface, o.features);
+  r.features = find_features(surface, o.features, &r.feature_report);
   clock.lap("features");
 
   ExpectedTopology expected;

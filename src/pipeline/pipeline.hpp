@@ -104,6 +104,7 @@ struct PipelineResult {
   SurfaceMesh surface;
   SurfaceReport surface_report;
   FeatureGraph features;
+  FeatureReport feature_report;  // what find_features saw, e.g. the noise curves it dropped
   GridSpec grid;
   PrimitiveMeshReport primitive_report;
   PathReport path_report;

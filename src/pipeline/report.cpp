@@ -195,6 +195,7 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
   json j;
   j["hexforge"] = {{"version", HEXFORGE_VERSION}};
   j["options"] = {{"feature_angle_degrees", o.features.angle_degrees},
+                  {"drop_noise_curves", o.features.drop_noise_curves},
                   {"cell_size", r.grid.cell_size_world},
                   {"gap_cells", o.grid.gap_cells},
                   {"envelope", std::string(envelope_scheme_name(o.envelope.scheme))},
@@ -203,7 +204,10 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
   j["surface"] = surface_json(r.surface_report);
   j["features"] = {{"curves", r.features.curves.size()},
                    {"junctions", r.features.junctions.size()},
-                   {"patches", r.features.patch_count}};
+                   {"patches", r.features.patch_count},
+                   {"noise_curves_dropped", r.feature_report.noise_curves_dropped},
+                   {"noise_longest_world", r.feature_report.noise_longest_world},
+                   {"noise_total_length_world", r.feature_report.noise_total_length_world}};
   j["primitive_mesh"] = primitive_json(r.grid, r.primitive_report);
   j["characteristic_nodes"] = path_report_json(r.path_report);
   j["envelope"] = envelope_json(r.envelope_report);
@@ -243,6 +247,14 @@ std::string pipeline_summary_table(const PipelineResult& r) {
                 std::string(envelope_scheme_name(r.envelope_report.scheme)).c_str(), r.mesh.hex_count(),
                 r.mesh.node_count(), r.envelope_report.types_final.describe().c_str());
   s << line;
+  if (r.feature_report.noise_curves_dropped > 0) {
+    std::snprintf(line, sizeof line,
+                  "noise      %d curves dropped as triangulation noise, longest %.4g, total length %.4g "
+                  "(--keep-all-curves true keeps them)\n",
+                  r.feature_report.noise_curves_dropped, r.feature_report.noise_longest_world,
+                  r.feature_report.noise_total_length_world);
+    s << line;
+  }
   std::snprintf(line, sizeof line, "paths      %zu of %zu curves with a path, %zu unresolved%s\n",
                 r.features.curves.size() - r.path_report.unresolved.size(), r.features.curves.size(),
                 r.path_report.unresolved.size(), r.path_report.unresolved.empty() ? "" : " (treated as absent)");

@@ -1,0 +1,49 @@
+// The noise-curve filter must not change the curves of any shipped scenario.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "geometry/features.hpp"
+#include "geometry/surface_check.hpp"
+#include "src/common/errors.hpp"
+#include "src/pipeline/options.hpp"
+#include "src/pipeline/scenario.hpp"
+
+namespace hf {
+namespace {
+
+TEST(NoiseCurvesScenarios, FilterKeepsEveryShippedScenarioCurve) {
+  int checked = 0;
+  for (const std::string& folder : find_scenarios(std::string(HEXFORGE_SOURCE_DIR) + "/scenarios")) {
+    const Scenario sc = load_scenario(folder);
+    if (sc.expect.error) continue;  // bad-input cases stop before the features
+    PipelineOptions o;
+    for (const auto& [k, v] : sc.options) set_pipeline_option(o, k, v);
+    SurfaceMesh s = scenario_surface(sc, o.read);
+    check_surface(s, o.check);  // as the pipeline: may turn an inverted shell around
+    FeatureOptions drop = o.features, keep = o.features;
+    drop.drop_noise_curves = true;
+    keep.drop_noise_curves = false;
+    FeatureReport rep;
+    const FeatureGraph with = find_features(s, drop, &rep);
+    const FeatureGraph without = find_features(s, keep);
+    EXPECT_EQ(with.curves.size(), without.curves.size()) << sc.name;
+    EXPECT_EQ(with.patch_count, without.patch_count) << sc.name;
+    EXPECT_EQ(rep.noise_curves_dropped, 0) << sc.name;
+    ++checked;
+  }
+  EXPECT_GE(checked, 15);
+}
+
+TEST(NoiseCurvesScenarios, KeepAllCurvesOption) {
+  PipelineOptions o;
+  EXPECT_TRUE(o.features.drop_noise_curves);
+  set_pipeline_option(o, "keep-all-curves", "true");
+  EXPECT_FALSE(o.features.drop_noise_curves);
+  set_pipeline_option(o, "keep-all-curves", "false");
+  EXPECT_TRUE(o.features.drop_noise_curves);
+  EXPECT_THROW(set_pipeline_option(o, "keep-all-curves", "maybe"), OptionError);
+}
+
+}  // namespace
+}  // namespace hf
