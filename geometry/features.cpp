@@ -334,12 +334,7 @@ struct CurveMeasure {
   bool closed = false;
 };
 
-struct NoiseScale {
-  double median_edge_world = 0.0;
-  double diagonal_world = 0.0;
-};
-
-CurveMeasure measure_curve(const SurfaceMesh& surface, const EdgeTable& et, const CharacteristicCurve& curve,
+CurveMeasure measure_curve(const EdgeTable& et, const CharacteristicCurve& curve,
                            const std::vector<int>& edges, const std::vector<char>& sharp,
                            const std::vector<double>& dihedral, const std::vector<double>& edge_length) {
   CurveMeasure m;
@@ -362,7 +357,6 @@ CurveMeasure measure_curve(const SurfaceMesh& surface, const EdgeTable& et, cons
           ++rough_count;
         }
   }
-  (void)surface;
   if (m.length_world > 0.0) {
     m.mean_degrees = sum / m.length_world;
     m.spread_degrees = std::sqrt(std::max(0.0, sum2 / m.length_world - m.mean_degrees * m.mean_degrees));
@@ -371,16 +365,18 @@ CurveMeasure measure_curve(const SurfaceMesh& surface, const EdgeTable& et, cons
   return m;
 }
 
-bool is_noise(const CurveMeasure& m, const NoiseScale& scale, const FeatureOptions& o) {
+// The rules of features.hpp's "Noise filter", thresholds from FeatureOptions.
+bool is_noise(const CurveMeasure& m, double diagonal_world, const FeatureOptions& o) {
   if (!m.judgeable) return false;
   const double roughness_ratio = m.mean_degrees > 0.0 ? m.roughness_degrees / m.mean_degrees : 1.0;
-  if (m.isolated_ends > 0) {
-    const bool long_enough = m.length_world >= o.noise_isolated_min_length_relative * scale.diagonal_world;
-    const bool clean = roughness_ratio <= o.noise_clean_roughness_ratio;
-    return !(long_enough && clean);
-  }
-  if (m.closed && m.edges < o.noise_closed_min_edges) return true;
-  return roughness_ratio > o.noise_rough_roughness_ratio;
+  if (roughness_ratio > o.noise_rough_roughness_ratio) return true;
+  if (m.closed) return m.edges < o.noise_closed_min_edges;
+  if (m.isolated_ends == 0) return false;
+  if (m.length_world < o.noise_isolated_min_length_relative * diagonal_world) return true;
+  const bool clean = roughness_ratio <= o.noise_clean_roughness_ratio;
+  const bool steady = m.edges >= o.noise_steady_min_edges && m.spread_degrees <= o.noise_steady_spread_degrees;
+  const bool many_edges = m.edges >= o.noise_long_min_edges;
+  return !(clean || steady || many_edges);
 }
 
 }  // namespace
@@ -390,6 +386,12 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
     throw OptionError("angle_degrees", "must lie in (0, 180), got " + std::to_string(options.angle_degrees));
   if (!(options.snap_tolerance_relative >= 0.0))
     throw OptionError("snap_tolerance_relative", "must be >= 0");
+  if (options.noise_max_rounds < 0 || options.noise_closed_min_edges < 0 || options.noise_steady_min_edges < 0 ||
+      options.noise_long_min_edges < 0)
+    throw OptionError("noise_*", "the noise filter's rounds and edge counts must be >= 0");
+  for (double v : {options.noise_rough_roughness_ratio, options.noise_clean_roughness_ratio,
+                   options.noise_isolated_min_length_relative, options.noise_steady_spread_degrees})
+    if (!(v >= 0.0)) throw OptionError("noise_*", "the noise filter's thresholds must be >= 0, got " + std::to_string(v));
   if (surface.triangles.empty()) throw InputError(surface.source, "surface has no triangles");
   const int nv = static_cast<int>(surface.vertices.size());
   const int nt = static_cast<int>(surface.triangles.size());
@@ -495,27 +497,30 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
     }
     for (int e = 0; e < et.count(); ++e)
       if (user_sharp[e]) dihedral[e] = -1.0;
-    std::vector<double> sorted = edge_length;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    NoiseScale scale;
-    scale.median_edge_world = sorted[sorted.size() / 2];
-    scale.diagonal_world = bounding_box(surface).diagonal();
-    rep.median_edge_length_world = scale.median_edge_world;
-    // Dropping a curve can dissolve a junction and leave its neighbours shorter-ended or isolated, so
-    // judge again until nothing changes (each round only removes sharp edges: it terminates).
+    if (!edge_length.empty()) {
+      std::vector<double> sorted = edge_length;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      rep.median_edge_length_world = sorted[sorted.size() / 2];
+    }
+    const double diagonal = bounding_box(surface).diagonal();
+    // Dropping a curve can dissolve a junction and leave its neighbours isolated-ended, and makes its
+    // edges part of the rough surface beside them: judge again until nothing changes. All curves of
+    // a round are judged on the same sharp set, so the order of the curves does not matter.
     for (int round = 0; round < options.noise_max_rounds; ++round) {
-      int dropped = 0;
+      std::vector<int> noise;
       for (size_t c = 0; c < chained.graph.curves.size(); ++c) {
         const CurveMeasure m =
-            measure_curve(surface, et, chained.graph.curves[c], chained.curve_edges[c], sharp, dihedral, edge_length);
-        if (!is_noise(m, scale, options)) continue;
-        for (int e : chained.curve_edges[c]) sharp[e] = 0;
-        ++dropped;
+            measure_curve(et, chained.graph.curves[c], chained.curve_edges[c], sharp, dihedral, edge_length);
+        if (!is_noise(m, diagonal, options)) continue;
+        noise.push_back(static_cast<int>(c));
         ++rep.noise_curves_dropped;
         rep.noise_total_length_world += m.length_world;
         rep.noise_longest_world = std::max(rep.noise_longest_world, m.length_world);
       }
-      if (dropped == 0) break;
+      if (noise.empty()) break;
+      for (int c : noise)
+        for (int e : chained.curve_edges[c]) sharp[e] = 0;
+      ++rep.noise_rounds;
       chained = chain(surface, et, sharp, forced_corner, used);
     }
   }
