@@ -38,8 +38,8 @@ std::vector<OptionSpec> make_specs() {
         o.features.angle_degrees = parse_number_option("feature-angle", s, 1e-9, 180.0 - 1e-9);
       });
   add("keep-all-curves", "BOOL", "keep every curve the angle rule finds; default false: curves judged "
-                               "triangulation noise (short, barely and unsteadily sharp, on a rough surface) "
-                               "are dropped and their edges made smooth",
+                               "triangulation noise (on a rough surface, or ending nowhere and short or "
+                               "unsteady) are dropped and their edges made smooth (see README)",
       [](PipelineOptions& o, const std::string& s) {
         o.features.drop_noise_curves = !parse_bool_option("keep-all-curves", s);
       });

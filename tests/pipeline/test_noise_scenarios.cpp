@@ -16,11 +16,17 @@ TEST(NoiseCurvesScenarios, FilterKeepsEveryShippedScenarioCurve) {
   int checked = 0;
   for (const std::string& folder : find_scenarios(std::string(HEXFORGE_SOURCE_DIR) + "/scenarios")) {
     const Scenario sc = load_scenario(folder);
-    if (sc.expect.error) continue;  // bad-input cases stop before the features
     PipelineOptions o;
     for (const auto& [k, v] : sc.options) set_pipeline_option(o, k, v);
-    SurfaceMesh s = scenario_surface(sc, o.read);
-    check_surface(s, o.check);  // as the pipeline: may turn an inverted shell around
+    SurfaceMesh s;
+    try {
+      s = scenario_surface(sc, o.read);
+      check_surface(s, o.check);  // as the pipeline: may turn an inverted shell around
+    } catch (const InputError&) {
+      if (sc.expect.error) continue;  // a bad-input case: stops before the features
+      throw;
+    }
+    if (s.triangles.empty()) continue;  // the empty file
     FeatureOptions drop = o.features, keep = o.features;
     drop.drop_noise_curves = true;
     keep.drop_noise_curves = false;
@@ -32,7 +38,7 @@ TEST(NoiseCurvesScenarios, FilterKeepsEveryShippedScenarioCurve) {
     EXPECT_EQ(rep.noise_curves_dropped, 0) << sc.name;
     ++checked;
   }
-  EXPECT_GE(checked, 15);
+  EXPECT_GE(checked, 15);  // every scenario but the unreadable ones
 }
 
 TEST(NoiseCurvesScenarios, KeepAllCurvesOption) {
