@@ -7,6 +7,7 @@
 #include "geometry/surface_check.hpp"
 #include "src/common/errors.hpp"
 #include "src/pipeline/options.hpp"
+#include "src/pipeline/report.hpp"
 #include "src/pipeline/scenario.hpp"
 
 namespace hf {
@@ -39,6 +40,23 @@ TEST(NoiseCurvesScenarios, FilterKeepsEveryShippedScenarioCurve) {
     ++checked;
   }
   EXPECT_GE(checked, 15);  // every scenario but the unreadable ones
+}
+
+TEST(NoiseCurvesScenarios, ReportAndSummaryCarryTheDroppedCurves) {
+  PipelineResult r;
+  r.feature_report.noise_curves_dropped = 7;
+  r.feature_report.noise_longest_world = 0.25;
+  r.feature_report.noise_total_length_world = 1.5;
+  const std::string json = pipeline_report_json(r, resolve_options(PipelineOptions{}));
+  EXPECT_NE(json.find("\"noise_curves_dropped\": 7"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"noise_longest_world\": 0.25"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"noise_total_length_world\": 1.5"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"drop_noise_curves\": true"), std::string::npos) << json;
+  const std::string table = pipeline_summary_table(r);
+  EXPECT_NE(table.find("7 curves dropped as triangulation noise, longest 0.25, total length 1.5"), std::string::npos)
+      << table;
+  r.feature_report = {};
+  EXPECT_EQ(pipeline_summary_table(r).find("noise"), std::string::npos);  // no line when none was dropped
 }
 
 TEST(NoiseCurvesScenarios, KeepAllCurvesOption) {
