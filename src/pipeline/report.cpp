@@ -195,6 +195,7 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
   json j;
   j["hexforge"] = {{"version", HEXFORGE_VERSION}};
   j["options"] = {{"feature_angle_degrees", o.features.angle_degrees},
+                  {"drop_noise_curves", o.features.drop_noise_curves},
                   {"cell_size", r.grid.cell_size_world},
                   {"gap_cells", o.grid.gap_cells},
                   {"envelope", std::string(envelope_scheme_name(o.envelope.scheme))},
@@ -203,7 +204,10 @@ std::string pipeline_report_json(const PipelineResult& r, const PipelineOptions&
   j["surface"] = surface_json(r.surface_report);
   j["features"] = {{"curves", r.features.curves.size()},
                    {"junctions", r.features.junctions.size()},
-                   {"patches", r.features.patch_count}};
+                   {"patches", r.features.patch_count},
+                   {"noise_curves_dropped", r.feature_report.noise_curves_dropped},
+                   {"noise_longest_world", r.feature_report.noise_longest_world},
+                   {"noise_total_length_world", r.feature_report.noise_total_length_world}};
   j["primitive_mesh"] = primitive_json(r.grid, r.primitive_report);
   j["primitive_mesh"]["adaptive"] = r.adaptive;
   if (r.adaptive) {
@@ -273,6 +277,14 @@ std::string pipeline_summary_table(const PipelineResult& r) {
     std::snprintf(line, sizeof line, "adaptive   grid cubes+transitions %s; min SJ %.3f; finest size asked %.4g%s\n",
                   levels.c_str(), r.refinement.min_scaled_jacobian, r.sizing.smallest_world,
                   r.refinement.stopped_at_max_cells ? " (cell budget reached)" : "");
+    s << line;
+  }
+  if (r.feature_report.noise_curves_dropped > 0) {
+    std::snprintf(line, sizeof line,
+                  "noise      %d curves dropped as triangulation noise, longest %.4g, total length %.4g "
+                  "(--keep-all-curves true keeps them)\n",
+                  r.feature_report.noise_curves_dropped, r.feature_report.noise_longest_world,
+                  r.feature_report.noise_total_length_world);
     s << line;
   }
   std::snprintf(line, sizeof line, "paths      %zu of %zu curves with a path, %zu unresolved%s\n",
