@@ -442,6 +442,15 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   }
   r.grid = primitive.grid;
   r.primitive_report = primitive.report;
+  if (o.adaptive) {
+    r.primitive_cell_size = primitive.cell_size_world;
+    r.primitive_centres.reserve(primitive.mesh.hexes.size());
+    for (const Hex& hx : primitive.mesh.hexes) {
+      Vec3 c = Vec3::Zero();
+      for (int v : hx) c += primitive.mesh.positions[v];
+      r.primitive_centres.push_back(c / 8.0);
+    }
+  }
   r.path_report = nodes.report;
   if (const std::string w = unresolved_curves_warning(r.path_report); !w.empty()) r.warnings.push_back(w);
 

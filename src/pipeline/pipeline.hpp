@@ -130,6 +130,9 @@ struct PipelineResult {
   bool adaptive = false;                 // the primitive mesh came from a refined grid
   RefinementReport refinement;           // adaptive only
   SizingReport sizing;                   // adaptive only
+  // Adaptive only: each primitive hex's centre (as cut from the grid) and cell size, world units.
+  std::vector<Vec3> primitive_centres;
+  std::vector<double> primitive_cell_size;
   // One line per condition the user should know about although meshing went on (the summary table
   // and the JSON report carry them): curves left unresolved at this cell size.
   std::vector<std::string> warnings;
