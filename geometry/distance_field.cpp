@@ -14,21 +14,26 @@
 #include <vector>
 
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 
 namespace hf {
 namespace {
 
 // Feeds triangles `which` of the surface to OpenVDB in index space without copying them to float.
+// Index space is relative to `origin` (the bounding-box centre), in voxels: the same numbers for
+// the same part at any scale and any distance from the world origin, so OpenVDB never sees a
+// tiny voxel (its transforms refuse scales below ~1e-5) nor index coordinates beyond int32.
 struct IndexSpaceMesh {
   const SurfaceMesh* surface;
   const std::vector<int>* which;
+  Vec3 origin;
   double inv_voxel;
   size_t polygonCount() const { return which->size(); }
   size_t pointCount() const { return surface->vertices.size(); }
   size_t vertexCount(size_t) const { return 3; }
   void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
-    const Vec3& p = surface->vertices[surface->triangles[(*which)[n]][v]];
-    pos = openvdb::Vec3d(p.x() * inv_voxel, p.y() * inv_voxel, p.z() * inv_voxel);
+    const Vec3 p = (surface->vertices[surface->triangles[(*which)[n]][v]] - origin) * inv_voxel;
+    pos = openvdb::Vec3d(p.x(), p.y(), p.z());
   }
 };
 
@@ -93,10 +98,12 @@ bool inside_shell(const SurfaceMesh& s, const std::vector<int>& shell, const Vec
   return false;
 }
 
-openvdb::FloatGrid::Ptr level_set(const SurfaceMesh& s, const std::vector<int>& which, double voxel,
-                                  float band_voxels) {
-  openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(voxel);
-  IndexSpaceMesh mesh{&s, &which, 1.0 / voxel};
+openvdb::FloatGrid::Ptr level_set(const SurfaceMesh& s, const std::vector<int>& which, const Vec3& origin,
+                                  double voxel, float band_voxels) {
+  // Points come in index space already; the grid's own transform is the identity, and values are
+  // in voxels (signed_distance scales them back to world units).
+  openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(1.0);
+  IndexSpaceMesh mesh{&s, &which, origin, 1.0 / voxel};
   // Renormalization would smooth the values near the surface; the surface is checked closed and
   // manifold before we get here, so exact distances are better.
   return openvdb::tools::meshToVolume<openvdb::FloatGrid>(mesh, *xform, band_voxels, band_voxels,
@@ -111,7 +118,8 @@ void initialize_openvdb() {
 }  // namespace
 
 struct DistanceField::Impl {
-  openvdb::FloatGrid::Ptr grid;
+  openvdb::FloatGrid::Ptr grid;  // distances in voxels, index space relative to origin
+  Vec3 origin = Vec3::Zero();    // the surface's bounding-box centre, world units
   double voxel = 0.0;
   double inv_voxel = 0.0;
   double band = 0.0;
@@ -120,15 +128,17 @@ struct DistanceField::Impl {
 DistanceField::DistanceField(const SurfaceMesh& surface, const DistanceFieldOptions& options)
     : impl_(std::make_unique<Impl>()) {
   if (!(options.voxel_size_world > 0.0) || !std::isfinite(options.voxel_size_world))
-    throw OptionError("voxel_size_world", "must be a positive length, got " + std::to_string(options.voxel_size_world));
+    throw OptionError("voxel_size_world", "must be a positive length, got " + fmt(options.voxel_size_world));
   if (!(options.band_width_world > 0.0) || !std::isfinite(options.band_width_world))
-    throw OptionError("band_width_world", "must be a positive length, got " + std::to_string(options.band_width_world));
+    throw OptionError("band_width_world", "must be a positive length, got " + fmt(options.band_width_world));
   if (surface.triangles.empty()) throw InputError(surface.source, "surface has no triangles");
   const Box3 box = bounding_box(surface);
-  const double span = (box.hi.cwiseAbs().cwiseMax(box.lo.cwiseAbs())).maxCoeff() + options.band_width_world;
-  if (span / options.voxel_size_world > double(1 << 30))
-    throw InputError(surface.source, "surface too large for voxel size " + std::to_string(options.voxel_size_world),
-                     {}, "a larger voxel (cell) size");
+  impl_->origin = box.centre();
+  // Index coordinates are relative to the box centre: only the part's size counts, not its place.
+  const double span = 0.5 * box.size().maxCoeff() + options.band_width_world;
+  if (!(span / options.voxel_size_world <= double(1 << 30)))
+    throw OptionError("cell-size", "voxel size " + fmt(options.voxel_size_world) + " gives more than 2^30 "
+                      "voxels along the part (" + fmt(box.size().maxCoeff()) + " long); use a larger --cell-size");
   initialize_openvdb();
 
   impl_->voxel = options.voxel_size_world;
@@ -161,10 +171,10 @@ DistanceField::DistanceField(const SurfaceMesh& surface, const DistanceFieldOpti
       levels[depth].insert(levels[depth].end(), shells[i].begin(), shells[i].end());
     }
   }
-  impl_->grid = level_set(surface, levels[0], options.voxel_size_world, band_voxels);
+  impl_->grid = level_set(surface, levels[0], impl_->origin, options.voxel_size_world, band_voxels);
   for (size_t k = 1; k < levels.size(); ++k) {
     if (levels[k].empty()) continue;
-    openvdb::FloatGrid::Ptr next = level_set(surface, levels[k], options.voxel_size_world, band_voxels);
+    openvdb::FloatGrid::Ptr next = level_set(surface, levels[k], impl_->origin, options.voxel_size_world, band_voxels);
     if (k % 2 == 1)
       openvdb::tools::csgDifference(*impl_->grid, *next);
     else
@@ -180,8 +190,9 @@ double DistanceField::signed_distance(const Vec3& p) const {
   // An unregistered accessor per call: nothing writes the tree after construction, so this is safe
   // to use from many threads and avoids the registry lock of a safe accessor.
   auto acc = impl_->grid->getConstUnsafeAccessor();
-  const openvdb::Vec3R ijk(p.x() * impl_->inv_voxel, p.y() * impl_->inv_voxel, p.z() * impl_->inv_voxel);
-  return static_cast<double>(openvdb::tools::BoxSampler::sample(acc, ijk));
+  const Vec3 q = (p - impl_->origin) * impl_->inv_voxel;
+  const openvdb::Vec3R ijk(q.x(), q.y(), q.z());
+  return static_cast<double>(openvdb::tools::BoxSampler::sample(acc, ijk)) * impl_->voxel;
 }
 
 double DistanceField::voxel_size_world() const { return impl_->voxel; }

@@ -28,8 +28,10 @@ struct DistanceFieldOptions {
 
 class DistanceField {
  public:
-  // Throws hf::OptionError for a non-positive voxel size or band, hf::InputError for an empty surface
-  // or one too large for the voxel size (more than 2^30 voxels along an axis).
+  // Throws hf::OptionError for a non-positive voxel size or band, or a voxel too small for the part
+  // (more than 2^30 voxels along it: "cell-size"), hf::InputError for an empty surface. Works at any
+  // scale and any distance from the origin: OpenVDB sees index coordinates relative to the surface's
+  // bounding-box centre, in voxels.
   DistanceField(const SurfaceMesh& surface, const DistanceFieldOptions& options);
   ~DistanceField();
   DistanceField(DistanceField&&) noexcept;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "src/common/errors.hpp"
+#include "src/common/input_file.hpp"
 
 namespace hf {
 namespace {
@@ -103,8 +104,9 @@ struct Edit {
 };
 
 std::vector<Edit> parse_feature_file(const std::string& path) {
+  require_input_file(path, "feature file");  // missing, a folder, a device: bad input (exit 3)
   std::ifstream in(path);
-  if (!in) throw IoError("cannot open feature file '" + path + "'");
+  if (!in) throw InputError(path, "cannot open the feature file");
   std::vector<Edit> edits;
   std::string raw;
   int line_no = 0;
@@ -273,7 +275,8 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
         msg << "point (" << p.x() << ", " << p.y() << ", " << p.z() << ") is " << d
             << " from the nearest surface vertex, more than the tolerance " << tol;
         throw InputError(file, msg.str(), "line " + std::to_string(ed.line),
-                         "check the units, or raise snap_tolerance_relative");
+                         "check the units: a point must lie within " + std::to_string(options.snap_tolerance_relative * 100.0).substr(0, 4) +
+                             "% of the bounding-box diagonal of a surface vertex");
       }
       return v;
     };

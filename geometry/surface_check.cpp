@@ -24,7 +24,8 @@ const char* describe(DefectKind kind) {
   switch (kind) {
     case DefectKind::empty_mesh: return "the surface has no triangles";
     case DefectKind::invalid_vertex_ids: return "triangles referencing missing vertices";
-    case DefectKind::non_finite_coordinates: return "vertices with NaN or infinite coordinates";
+    case DefectKind::non_finite_coordinates:
+      return "vertices with NaN or infinite coordinates, or beyond +-1e100 (volumes and areas would overflow)";
     case DefectKind::degenerate_triangles: return "zero-area (degenerate) triangles";
     case DefectKind::duplicate_triangles: return "duplicate triangles";
     case DefectKind::open_boundary_edges: return "open boundary edges (edges of one triangle: holes)";
@@ -46,7 +47,7 @@ const char* hint_for(DefectKind kind) {
     case DefectKind::degenerate_triangles: return "remove zero-area triangles (e.g. collapse short edges) before meshing";
     case DefectKind::duplicate_triangles: return "remove the duplicate triangles (is this a volume mesh's faces?)";
     case DefectKind::open_boundary_edges:
-      return "close the holes; if corners differ only by float noise, read with weld_tolerance_world > 0";
+      return "close the holes; if corners differ only by float noise, weld them with --weld-tolerance WORLD";
     case DefectKind::non_manifold_edges: return "separate the bodies that share the edge, or merge them into one";
     case DefectKind::non_manifold_vertices:
       return "separate the bodies touching at the vertex; if corners differ by float noise, weld with a tolerance";
@@ -220,7 +221,7 @@ void compute_topology(const SurfaceMesh& s, Analysis& an) {
     ++st.triangles;
     for (int v : s.triangles[static_cast<std::size_t>(i)]) {
       const Vec3& p = s.vertices[static_cast<std::size_t>(v)];
-      if (!p.allFinite()) finite[static_cast<std::size_t>(sh)] = 0; else st.bounds.extend(p);
+      if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e100) finite[static_cast<std::size_t>(sh)] = 0; else st.bounds.extend(p);
       if (stamp[static_cast<std::size_t>(v)] != sh) {
         stamp[static_cast<std::size_t>(v)] = sh;
         ++st.vertices;
@@ -499,8 +500,10 @@ SurfaceReport check_surface(SurfaceMesh& s, const CheckOptions& opts) {
       if (id >= 0 && static_cast<std::size_t>(id) < nv) a_triangle_of[static_cast<std::size_t>(id)] = static_cast<int>(i);
 
   DefectBuilder nonfinite(DefectKind::non_finite_coordinates, mp);
+  // Beyond 1e100 the cube of a coordinate (a volume) overflows: as useless as an infinite one.
+  constexpr double kMaxCoordinate = 1e100;
   for (std::size_t v = 0; v < nv; ++v)
-    if (!s.vertices[v].allFinite()) {
+    if (!s.vertices[v].allFinite() || s.vertices[v].cwiseAbs().maxCoeff() > kMaxCoordinate) {
       int t = a_triangle_of[v];
       nonfinite.add(t >= 0 ? std::vector<int>{t} : std::vector<int>{}, static_cast<int>(v), s.vertices[v]);
     }

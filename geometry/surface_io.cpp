@@ -17,6 +17,7 @@
 
 #include "geometry/surface_io_detail.hpp"
 #include "src/common/atomic_file.hpp"
+#include "src/common/input_file.hpp"
 
 namespace hf {
 
@@ -36,6 +37,7 @@ std::string lower_extension(const std::string& path) {
 class FileBytes {
  public:
   explicit FileBytes(const std::string& path) {
+    require_input_file(path, "surface file");  // missing, a folder, a device: bad input
     fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd_ < 0)
       throw InputError(path, std::string("cannot open for reading: ") + std::strerror(errno), {},
@@ -65,6 +67,12 @@ class FileBytes {
       }
       if (n == 0) break;
       copy_.append(buf, static_cast<std::size_t>(n));
+      if (copy_.size() > kMaxStreamedInputBytes) {
+        ::close(fd_);
+        fd_ = -1;
+        throw InputError(path, "not a regular file and longer than " +
+                                   std::to_string(kMaxStreamedInputBytes >> 20) + " MiB; refused");
+      }
     }
   }
   ~FileBytes() {

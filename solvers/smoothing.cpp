@@ -8,6 +8,9 @@
 #include <cstdio>
 #include <limits>
 
+#include <glog/logging.h>
+
+#include "solvers/normalized_domain.hpp"
 #include "solvers/smoothing_detail.hpp"
 #include "src/common/errors.hpp"
 #include "src/constraint_target.hpp"
@@ -151,6 +154,10 @@ int snap_to_targets(HexMesh& mesh, const Domain& domain, const Setup& setup) {
 }
 
 }  // namespace smoothing_detail
+
+void set_solver_log_quiet(bool quiet) {
+  FLAGS_minloglevel = quiet ? google::GLOG_FATAL : google::GLOG_INFO;
+}
 
 SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
                             const ProgressFn& progress) {
@@ -473,9 +480,11 @@ SmoothingReport smooth_in_parts(HexMesh& mesh, const Domain& domain, const Smoot
 
 }  // namespace
 
-SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
-                            const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
-  validate(options);
+namespace {
+
+// The body of smooth_mesh, in whatever frame mesh and domain share.
+SmoothingReport smooth_mesh_in_frame(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                                     const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
   if (!keep_fixed.empty() && keep_fixed.size() != mesh.positions.size())
     throw InvariantError("smoothing: keep_fixed has " + std::to_string(keep_fixed.size()) + " entries for " +
                          std::to_string(mesh.positions.size()) + " nodes");
@@ -487,6 +496,28 @@ SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const Smoothing
     return smooth_one_problem(mesh, domain, options, progress, std::move(full));
   }
   return smooth_one_problem(mesh, domain, options, progress, make_setup(mesh, domain, options, keep_fixed));
+}
+
+}  // namespace
+
+SmoothingReport smooth_mesh(HexMesh& mesh, const Domain& domain, const SmoothingOptions& options,
+                            const ProgressFn& progress, const std::vector<std::uint8_t>& keep_fixed) {
+  validate(options);
+  // Smoothed in the unit frame of the domain (solvers/normalized_domain.hpp): the same part in any
+  // units and at any place is the same problem for Ceres.
+  const Frame frame = frame_of(domain);
+  const FramedDomain framed(domain, frame);
+  for (Vec3& x : mesh.positions) x = frame.to_frame(x);
+  SmoothingReport report;
+  try {
+    report = smooth_mesh_in_frame(mesh, framed, options, progress, keep_fixed);
+  } catch (...) {
+    for (Vec3& x : mesh.positions) x = frame.to_world(x);
+    throw;
+  }
+  for (Vec3& x : mesh.positions) x = frame.to_world(x);
+  report.mean_edge_length_world *= frame.size;
+  return report;
 }
 
 }  // namespace hf

@@ -133,6 +133,10 @@ struct SmoothingOptions {
 // Throws OptionError for a value out of range or an unsupported combination.
 void validate(const SmoothingOptions& options);
 
+// Ceres logs warnings through glog on stderr whatever its logging_type (e.g. a failed linear solve
+// before a retried step). quiet = true drops every such line below FATAL; the CLI's --quiet sets it.
+void set_solver_log_quiet(bool quiet);
+
 // Presets for solver-comparison studies. smoothing_preset("default") == SmoothingOptions{}.
 // Unknown name: OptionError listing smoothing_preset_names().
 SmoothingOptions smoothing_preset(std::string_view name);

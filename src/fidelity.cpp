@@ -1,6 +1,7 @@
 #include "src/fidelity.hpp"
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -213,9 +214,17 @@ FidelityReport measure_fidelity(const HexMesh& mesh, const SurfaceMesh& surface,
   r.mean_distance_relative = r.mean_distance * scale;
 
   for (int h = 0; h < mesh.hex_count(); ++h) r.mesh_volume += hex_volume(hex_corners(mesh, h));
-  r.surface_volume = enclosed_volume(surface);
+  {
+    // An open surface encloses no volume: no difference to report (NaN, "open" in the text).
+    std::map<std::pair<int, int>, int> edge_uses;
+    for (const Triangle& t : surface.triangles)
+      for (int k = 0; k < 3; ++k) ++edge_uses[{std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])}];
+    for (const auto& [edge, uses] : edge_uses) r.surface_closed = r.surface_closed && uses == 2;
+  }
+  r.surface_volume = r.surface_closed ? enclosed_volume(surface) : std::numeric_limits<double>::quiet_NaN();
   r.volume_difference_relative =
-      r.surface_volume != 0.0 ? (r.mesh_volume - r.surface_volume) / std::abs(r.surface_volume) : 0.0;
+      !r.surface_closed ? std::numeric_limits<double>::quiet_NaN()
+      : r.surface_volume != 0.0 ? (r.mesh_volume - r.surface_volume) / std::abs(r.surface_volume) : 0.0;
 
   std::vector<const CharacteristicPath*> path_of(features.curves.size(), nullptr);
   for (const CharacteristicPath& p : paths) {

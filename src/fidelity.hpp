@@ -50,8 +50,9 @@ struct FidelityReport {
   double mean_distance = 0.0;          // average of the two one-sided means
   double mean_distance_relative = 0.0;
   double mesh_volume = 0.0;            // sum of the exact hex volumes
-  double surface_volume = 0.0;         // signed volume enclosed by the input surface
-  double volume_difference_relative = 0.0;  // (mesh_volume - surface_volume) / |surface_volume|
+  bool surface_closed = true;          // every surface edge has exactly two triangles
+  double surface_volume = 0.0;         // signed volume enclosed by the input surface (NaN if open)
+  double volume_difference_relative = 0.0;  // (mesh_volume - surface_volume) / |surface_volume| (NaN if open)
   std::vector<CurveFidelity> curves;   // one per FeatureGraph curve, in order
   int curves_without_path = 0;
   double curve_max_distance_relative = 0.0;  // worst max_distance_relative over curves with a path

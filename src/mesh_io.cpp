@@ -11,11 +11,13 @@
 #include <charconv>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 
 #include "src/common/errors.hpp"
+#include "src/common/input_file.hpp"
 #include "src/mesh_io_internal.hpp"
 
 namespace hf {
@@ -95,9 +97,15 @@ void write_mesh(const std::string& path, const HexMesh& mesh, const MeshWriteOpt
 HexMesh read_hex_mesh(const std::string& path) {
   const auto dot = path.find_last_of('.');
   const std::string ext = dot == std::string::npos ? std::string() : lower(path.substr(dot + 1));
-  if (ext == "vtu") return mesh_io_detail::read_vtu(path);
-  if (ext == "inp") return mesh_io_detail::read_inp(path);
-  throw InputError(path, "cannot read hex meshes of this type", "", "a .vtu or an Abaqus .inp file");
+  HexMesh mesh;
+  if (ext == "vtu") mesh = mesh_io_detail::read_vtu(path);
+  else if (ext == "inp") mesh = mesh_io_detail::read_inp(path);
+  else throw InputError(path, "cannot read hex meshes of this type", "", "a .vtu or an Abaqus .inp file");
+  // A NaN or infinite coordinate makes every figure computed from the mesh meaningless.
+  for (int v = 0; v < mesh.node_count(); ++v)
+    if (!mesh.positions[v].allFinite())
+      throw InputError(path, "node coordinates are not finite numbers", "node " + std::to_string(v));
+  return mesh;
 }
 
 std::vector<int> boundary_quad_patches(const HexMesh& mesh, const std::vector<BoundaryQuad>& quads) {
@@ -257,12 +265,19 @@ std::string format_double(double v) {
 }
 
 std::string read_file_bytes(const std::string& path) {
+  require_input_file(path, "mesh file");  // missing, a folder, a device: bad input (exit 3)
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open " + path + ": " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  if (!in) throw InputError(path, std::string("cannot open the mesh file: ") + std::strerror(errno));
+  std::string bytes;
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    bytes.append(buf, static_cast<std::size_t>(in.gcount()));
+    if (bytes.size() > kMaxStreamedInputBytes && !std::filesystem::is_regular_file(path))
+      throw InputError(path, "not a regular file and longer than " + std::to_string(kMaxStreamedInputBytes >> 20) +
+                                 " MiB; refused");
+  }
   if (in.bad()) throw IoError("cannot read " + path);
-  return ss.str();
+  return bytes;
 }
 
 }  // namespace mesh_io_detail

@@ -571,7 +571,7 @@ double round_down_3(double v) {
   double suggestion = 0.5 * h;
   if (thickness > 0.0) suggestion = std::min(suggestion, thickness / (2.0 + 2.0 * c.gap_world / h));
   suggestion = round_down_3(std::max(suggestion, h / 8.0));
-  throw TopologyError(what, where, "cell_size_world = " + fmt(suggestion) + " (or a smaller gap_cells)", suggestion);
+  throw TopologyError(what, where, "--cell-size " + fmt(suggestion) + " (or a smaller --gap)", suggestion);
 }
 
 HexMesh build_hex_mesh(const Classifier& c, const std::vector<std::uint8_t>& state) {
@@ -653,7 +653,7 @@ GridSpec resolve_grid(const GridOptions& options, const Box3& bounds) {
     }
     nodes *= cells + 1.0;
     if (!(nodes <= kMaxGridNodes))
-      throw OptionError("cell_size_world", "cell size " + fmt(h) + " gives a grid of more than 2^31 nodes; use a larger cell");
+      throw OptionError("cell-size", "cell size " + fmt(h) + " gives a grid of more than 2^31 nodes; use a larger --cell-size or fewer --cells");
     g.dims[a] = static_cast<int>(cells);
   }
   return g;

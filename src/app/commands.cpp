@@ -10,6 +10,8 @@
 #include "src/app/exit_codes.hpp"
 #include "src/app/progress_printer.hpp"
 #include "src/common/errors.hpp"
+#include "src/common/input_file.hpp"
+#include "src/common/text.hpp"
 #include "src/mesh_io.hpp"
 #include "src/pipeline/options.hpp"
 #include "src/pipeline/pipeline.hpp"
@@ -80,6 +82,48 @@ void warn_about_nearly_flat(const QualitySummary& q) {
                nearly_flat, kNearlyFlatScaledJacobian, q.scaled_jacobian.min);
 }
 
+// Every output must land in an existing folder, and no two outputs of one run may be the same file
+// (the report would overwrite the mesh): both are checked before any work.
+void require_distinct_outputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
+  namespace fs = std::filesystem;
+  std::vector<std::pair<fs::path, std::string>> seen;
+  for (const auto& [path, option] : outputs) {
+    if (path.empty()) continue;
+    std::error_code ec;
+    const fs::path folder = fs::absolute(fs::path(path), ec).parent_path();
+    if (!fs::is_directory(folder, ec))
+      throw IoError("cannot write " + path + " (" + option + "): the folder " + folder.string() + " does not exist");
+    if (fs::is_directory(path, ec)) throw IoError("cannot write " + path + " (" + option + "): it is a folder");
+    const fs::path canonical = fs::weakly_canonical(fs::absolute(fs::path(path), ec), ec);
+    for (const auto& [other, other_option] : seen)
+      if (other == canonical)
+        throw OptionError(option, "writes the same file as " + other_option + " (" + path + "); give another name");
+    seen.emplace_back(canonical, option);
+  }
+}
+
+// A threshold of the scaled Jacobian, which lies in [-1, 1]; NaN or 2 would silently break the gate.
+void require_scaled_jacobian_threshold(double x) {
+  if (!(x >= -1.0 && x <= 1.0))
+    throw OptionError("min-scaled-jacobian", "value " + fmt(x) + " is outside the valid range [-1, 1]");
+}
+
+// Inverted, flat or degenerate (a zero-length edge: collapsed nodes) hexes make a mesh unusable for
+// analysis: said loudly, exit 6.
+bool valid_for_analysis(const QualitySummary& q) {
+  if (q.nonpositive_scaled_jacobian > 0)
+    std::fprintf(stderr,
+                 "hexforge: WARNING: %d hex(es) have a non-positive scaled Jacobian (inverted or flat); "
+                 "the mesh is NOT valid for analysis\n",
+                 q.nonpositive_scaled_jacobian);
+  if (q.degenerate > 0)
+    std::fprintf(stderr,
+                 "hexforge: WARNING: %d hex(es) are degenerate (coincident nodes, zero-length edges: no scaled "
+                 "Jacobian); the mesh is NOT valid for analysis\n",
+                 q.degenerate);
+  return q.nonpositive_scaled_jacobian == 0 && q.degenerate == 0;
+}
+
 }  // namespace
 
 void Commands::add_to(CLI::App& app) {
@@ -137,6 +181,7 @@ void Commands::add_to(CLI::App& app) {
 }
 
 int Commands::run() {
+  set_solver_log_quiet(quiet_);
   if (mesh_->parsed()) return run_mesh();
   if (check_->parsed()) return run_check();
   if (quality_->parsed()) return run_quality();
@@ -156,9 +201,11 @@ int Commands::run_mesh() {
       !option_values_.count("target-hexes"))
     options.grid.cells_along_longest = kDefaultCaseCells;
   for (const auto& [name, value] : option_values_) set_pipeline_option(options, name, value);
+  require_scaled_jacobian_threshold(min_scaled_jacobian_);
   std::optional<MeshFormat> format;
   if (!format_.empty()) format = parse_mesh_format(format_);
   else format = mesh_format_from_path(output_);  // validates the extension before the long work
+  require_distinct_outputs({{output_, "-o"}, {report_path_, "--report"}});
 
   ProgressPrinter printer(quiet_);
   SurfaceMesh surface = default_case_ ? shapes::crankshaft_quarter() : load_domain_surface(input_, options.read);
@@ -174,13 +221,7 @@ int Commands::run_mesh() {
   warn_about_feature_capture(result);
   warn_about_rescue(result);
   warn_about_nearly_flat(result.quality);
-  if (result.quality.nonpositive_scaled_jacobian > 0) {
-    std::fprintf(stderr,
-                 "hexforge: WARNING: %d hex(es) have a non-positive scaled Jacobian (inverted or flat); "
-                 "the mesh is NOT valid for analysis\n",
-                 result.quality.nonpositive_scaled_jacobian);
-    return kBelowQuality;
-  }
+  if (!valid_for_analysis(result.quality)) return kBelowQuality;
   if (min_scaled_jacobian_ > -1.0 && result.quality.scaled_jacobian.min < min_scaled_jacobian_) {
     std::fprintf(stderr, "hexforge: min scaled Jacobian %.4f is below the requested %.4f\n",
                  result.quality.scaled_jacobian.min, min_scaled_jacobian_);
@@ -201,7 +242,10 @@ int Commands::run_check() {
 }
 
 int Commands::run_quality() {
+  require_distinct_outputs({{json_path_, "--json"}});
+  if (!surface_path_.empty()) require_input_file(surface_path_, "surface file");  // before the metrics
   const HexMesh mesh = read_hex_mesh(mesh_path_);
+  if (mesh.hex_count() == 0) throw InputError(mesh_path_, "the mesh has no hexahedra: nothing to measure");
   const QualitySummary q = summarize_quality(mesh);
   std::printf("%s: %d nodes, %d hexes\n", mesh_path_.c_str(), mesh.node_count(), mesh.hex_count());
   print_quality(q);
@@ -213,11 +257,13 @@ int Commands::run_quality() {
     std::cout << fidelity_text(*fidelity);
   }
   if (!json_path_.empty()) write_text_file_atomic(json_path_, quality_report_json(q, fidelity ? &*fidelity : nullptr));
-  return q.nonpositive_scaled_jacobian > 0 ? kBelowQuality : kOk;
+  return valid_for_analysis(q) ? kOk : kBelowQuality;
 }
 
 int Commands::run_scenario_command() {
   const Scenario scenario = load_scenario(scenario_);
+  if (!out_dir_.empty() && std::filesystem::exists(out_dir_) && !std::filesystem::is_directory(out_dir_))
+    throw IoError("cannot write to --out-dir " + out_dir_ + ": it is not a folder");
   ProgressPrinter printer(quiet_);
   ScenarioOutcome outcome = run_scenario(scenario, {}, printer.callback());
   if (!out_dir_.empty() && outcome.result) {
@@ -238,12 +284,17 @@ int Commands::run_scenario_command() {
   }
   outcome.result.reset();  // the table needs the figures only
   std::cout << regression_table({outcome});
-  for (const auto& f : outcome.failures) std::cout << "  FAIL: " << f << "\n";
-  return outcome.passed ? kOk : kBelowQuality;
+  for (const auto& f : outcome.failures) std::cout << "  FAIL: " << printable(f) << "\n";
+  if (outcome.passed) return kOk;
+  // An unexpected error is the error's own code (bad input 3, topology 4); unmet expectations are 6.
+  if (!scenario.expect.error && outcome.error_kind == ScenarioOutcome::ErrorKind::BadInput) return kBadInput;
+  if (!scenario.expect.error && outcome.error_kind == ScenarioOutcome::ErrorKind::Topology) return kTopologyError;
+  return kBelowQuality;
 }
 
 int Commands::run_regress() {
   const std::string dir = scenario_dir_.empty() ? default_scenario_dir() : scenario_dir_;
+  require_distinct_outputs({{csv_path_, "--csv"}, {json_path_, "--json"}});
   RegressionOptions ro;
   ro.include_slow = include_slow_;
   ro.quality_margin = quality_margin_;

@@ -7,11 +7,12 @@
 #include "src/app/commands.hpp"
 #include "src/app/exit_codes.hpp"
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 
 namespace {
 
 int report_error(const char* kind, const std::exception& e, int code) {
-  std::fprintf(stderr, "hexforge: %s: %s\n", kind, e.what());
+  std::fprintf(stderr, "hexforge: %s: %s\n", kind, hf::printable(e.what()).c_str());
   return code;
 }
 

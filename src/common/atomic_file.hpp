@@ -21,7 +21,12 @@ namespace hf {
 // exception (or a failed rename) removes the temporary; non-hf exceptions become IoError.
 inline void write_atomically(const std::string& path, const std::function<void(const std::string& temp_path)>& body) {
   static std::atomic<unsigned> counter{0};
-  const std::string temp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  // A short name in the same folder (same file system: the rename is atomic). Not the destination's
+  // name plus a suffix: a destination name near the 255-byte limit would leave no room for it.
+  const std::string::size_type slash = path.find_last_of('/');
+  const std::string folder = slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
+  const std::string temp =
+      folder + ".hexforge.tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
   try {
     body(temp);
   } catch (const Error&) {

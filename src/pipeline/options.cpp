@@ -165,6 +165,12 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.refine_max_grid_cells = parse_integer_option("refine-max-cells", s, 1, 4000000000L);
       });
+  add("max-memory-gb", "GIB",
+      "refuse a run whose estimated peak memory exceeds this many GiB, before allocating (default 0: half "
+      "of the physical memory)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.max_memory_gb = parse_number_option("max-memory-gb", s, 0.0, 1e9);
+      });
   return v;
 }
 

@@ -12,6 +12,7 @@
 #include "src/constraint_target.hpp"
 #include "src/mesh_io.hpp"
 #include "src/mesh_topology.hpp"
+#include "src/pipeline/memory_estimate.hpp"
 #include "src/quality.hpp"
 
 namespace hf {
@@ -256,7 +257,7 @@ std::optional<TopologyError> unresolved_features_error(const PathReport& report,
                                                                    : 0.5 * report.cell_size_world;
   char hint[200];
   std::snprintf(hint, sizeof hint,
-                "cell_size_world = %.3g (--cell-size, or --refine-attempts 1), or --allow-unresolved-features "
+                "--cell-size %.3g (or --refine-attempts 1), or --allow-unresolved-features "
                 "true to mesh without them",
                 suggestion);
   std::string hints = hint;
@@ -293,7 +294,8 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
   CharacteristicNodes nodes;
   for (int attempt = 0;; ++attempt) {
     // The distance field's voxel follows the cell size; its band covers the gap and the envelope layers.
-    report_progress(progress, "distance", 0.0, "cell size " + std::to_string(h));
+    require_memory_within_limit(surface, o, h);  // before the field and the grid are allocated
+    report_progress(progress, "distance", 0.0, "cell size " + fmt(h));
     DomainOptions domain_options;
     domain_options.voxel_size_world = h / distance_field_voxels_per_cell(o, surface, h);
     domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * h;

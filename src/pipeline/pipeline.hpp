@@ -84,6 +84,9 @@ struct PipelineOptions {
   // (refine_attempts retries there). True meshes anyway, treating such curves as absent, and says so
   // in PipelineResult::warnings: the mesh then has no edge where the input has one.
   bool allow_unresolved_features = false;
+  // Refuse a run whose estimated peak memory (estimate_run_memory) exceeds this many GiB, before
+  // anything large is allocated; 0: half of the physical memory (or of a lower cgroup / ulimit cap).
+  double max_memory_gb = 0.0;
 };
 
 // What the validity rescue did (PipelineResult::rescue).

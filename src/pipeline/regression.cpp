@@ -1,6 +1,7 @@
 #include "src/pipeline/regression.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -48,10 +49,21 @@ RegressionRun run_regression(const std::string& dir, const RegressionOptions& op
   RegressionRun run;
   const auto folders = find_scenarios(dir);
   for (size_t i = 0; i < folders.size(); ++i) {
-    const Scenario s = load_scenario(folders[i]);
-    if (s.slow && !options.include_slow) continue;
-    report_progress(progress, "regress", double(i) / folders.size(), s.name);
-    ScenarioOutcome o = run_scenario(s, {}, {});
+    // A scenario that cannot be loaded or run (a bad file, an option the pipeline refuses) is a failed
+    // row, not the end of the whole run.
+    ScenarioOutcome o;
+    o.name = std::filesystem::path(folders[i]).filename().string();
+    try {
+      const Scenario s = load_scenario(folders[i]);
+      if (s.slow && !options.include_slow) continue;
+      report_progress(progress, "regress", double(i) / folders.size(), s.name);
+      o = run_scenario(s, {}, {});
+    } catch (const Error& e) {
+      o.passed = false;
+      o.error = e.what();
+      o.error_kind = ScenarioOutcome::ErrorKind::BadInput;
+      o.failures = {std::string("failed: ") + e.what()};
+    }
     o.result.reset();  // keep the table, not every mesh
     run.outcomes.push_back(std::move(o));
   }

@@ -186,6 +186,14 @@ std::string fidelity_text(const FidelityReport& f) {
                 f.hausdorff, 100 * f.hausdorff_relative, f.bbox_diagonal, f.mesh_to_surface_max,
                 f.mesh_to_surface_mean, f.surface_to_mesh_max, f.surface_to_mesh_mean, f.mesh_volume, f.surface_volume,
                 100 * f.volume_difference_relative);
+  if (!f.surface_closed) {  // no enclosed volume to compare with
+    std::string t = text;
+    t = t.substr(0, t.rfind("  volume:"));
+    char line[160];
+    std::snprintf(line, sizeof line, "  volume: mesh %.6g; the surface is open (edges without a second triangle): "
+                  "no enclosed volume, no volume difference\n", f.mesh_volume);
+    return t + line;
+  }
   return text;
 }
 

@@ -32,7 +32,25 @@ void require_known_keys(const json& j, const std::set<std::string>& known, const
 
 double number_at(const json& j, const std::string& key, const std::string& file, const std::string& where) {
   if (!j.is_number()) throw InputError(file, "\"" + key + "\" must be a number", where);
-  return j.get<double>();
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) throw InputError(file, "\"" + key + "\" must be a finite number", where);
+  return v;
+}
+
+std::string text_at(const json& j, const std::string& key, const std::string& file, const std::string& where) {
+  if (!j.is_string()) throw InputError(file, "\"" + key + "\" must be a text (a JSON string)", where);
+  return j.get<std::string>();
+}
+
+long integer_at(const json& j, const std::string& key, const std::string& file, const std::string& where) {
+  const double v = number_at(j, key, file, where);
+  if (v != std::floor(v) || std::abs(v) > 9e15) throw InputError(file, "\"" + key + "\" must be a whole number", where);
+  return static_cast<long>(v);
+}
+
+void require_object(const json& j, const std::string& key, const std::string& file, const std::string& hint = {}) {
+  if (!j.is_object()) throw InputError(file, "\"" + key + "\" must be a JSON object {...}, not " +
+                                                 std::string(j.type_name()), key, hint);
 }
 
 std::string option_text(const json& v) {
@@ -53,6 +71,10 @@ std::string option_text(const json& v) {
 Scenario load_scenario(const std::string& folder) {
   namespace fs = std::filesystem;
   const std::string file = (fs::path(folder) / "scenario.json").string();
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec))
+    throw InputError(file, fs::exists(file, ec) ? "not a regular file" : "no such scenario file", "",
+                     "give a folder holding scenario.json");
   std::ifstream in(file);
   if (!in) throw InputError(file, "cannot open the scenario file", "", "give a folder holding scenario.json");
   json j;
@@ -60,6 +82,8 @@ Scenario load_scenario(const std::string& folder) {
     j = json::parse(in);
   } catch (const json::parse_error& e) {
     throw InputError(file, std::string("not valid JSON: ") + e.what(), "byte " + std::to_string(e.byte));
+  } catch (const json::exception& e) {  // e.g. out_of_range: a number like 1e999
+    throw InputError(file, std::string("not valid JSON: ") + e.what());
   }
   if (!j.is_object()) throw InputError(file, "the scenario must be a JSON object");
   require_known_keys(j, {"description", "slow", "known_gap", "geometry", "options", "expect"}, file, "top level");
@@ -68,7 +92,7 @@ Scenario load_scenario(const std::string& folder) {
   s.folder = fs::absolute(folder).lexically_normal().string();
   s.name = fs::path(s.folder).filename().string();
   if (s.name.empty()) s.name = fs::path(s.folder).parent_path().filename().string();
-  if (j.contains("description")) s.description = j["description"].get<std::string>();
+  if (j.contains("description")) s.description = text_at(j["description"], "description", file, "top level");
   if (j.contains("slow")) {
     if (!j["slow"].is_boolean()) throw InputError(file, "\"slow\" must be true or false", "top level");
     s.slow = j["slow"].get<bool>();
@@ -80,18 +104,22 @@ Scenario load_scenario(const std::string& folder) {
   if (!j.contains("geometry")) throw InputError(file, "missing \"geometry\"", "top level",
                                                 "add {\"generator\": NAME} or {\"file\": PATH}");
   const json& g = j["geometry"];
+  require_object(g, "geometry", file, "{\"generator\": NAME, \"params\": {...}} or {\"file\": PATH}");
   require_known_keys(g, {"generator", "params", "file"}, file, "geometry");
   if (g.contains("generator") == g.contains("file"))
     throw InputError(file, "geometry needs exactly one of \"generator\" or \"file\"", "geometry");
   if (g.contains("generator")) {
-    s.generator = g["generator"].get<std::string>();
-    if (g.contains("params"))
+    s.generator = text_at(g["generator"], "generator", file, "geometry");
+    if (g.contains("params")) {
+      require_object(g["params"], "geometry.params", file);
       for (auto it = g["params"].begin(); it != g["params"].end(); ++it)
         s.generator_params.emplace_back(it.key(), number_at(it.value(), it.key(), file, "geometry.params"));
+    }
   } else {
-    s.surface_file = (fs::path(s.folder) / g["file"].get<std::string>()).string();
+    s.surface_file = (fs::path(s.folder) / text_at(g["file"], "file", file, "geometry")).string();
   }
   if (j.contains("options")) {
+    require_object(j["options"], "options", file);
     PipelineOptions probe;  // validate every option now, with the file named in the error
     for (auto it = j["options"].begin(); it != j["options"].end(); ++it) {
       const std::string value = option_text(it.value());
@@ -105,6 +133,7 @@ Scenario load_scenario(const std::string& folder) {
   }
   if (j.contains("expect")) {
     const json& e = j["expect"];
+    require_object(e, "expect", file);
     require_known_keys(e, {"min_scaled_jacobian", "mean_scaled_jacobian", "hausdorff_relative",
                            "curve_deviation_relative", "hex_count", "planes", "error"},
                        file, "expect");
@@ -120,8 +149,8 @@ Scenario load_scenario(const std::string& folder) {
       const json& hc = e["hex_count"];
       if (!hc.is_array() || hc.size() != 2)
         throw InputError(file, "\"hex_count\" must be [min, max]", "expect.hex_count");
-      s.expect.hex_count_min = hc[0].get<long>();
-      s.expect.hex_count_max = hc[1].get<long>();
+      s.expect.hex_count_min = integer_at(hc[0], "hex_count", file, "expect.hex_count");
+      s.expect.hex_count_max = integer_at(hc[1], "hex_count", file, "expect.hex_count");
     }
     if (e.contains("planes")) {
       const json& ps = e["planes"];
@@ -137,7 +166,7 @@ Scenario load_scenario(const std::string& folder) {
         s.expect.planes.push_back(q);
       }
     }
-    if (e.contains("error")) s.expect.error = e["error"].get<std::string>();
+    if (e.contains("error")) s.expect.error = text_at(e["error"], "error", file, "expect");
   }
   return s;
 }
@@ -155,7 +184,13 @@ std::vector<std::string> find_scenarios(const std::string& dir) {
 SurfaceMesh scenario_surface(const Scenario& scenario, const ReadOptions& read) {
   if (!scenario.generator.empty()) {
     std::map<std::string, double> params(scenario.generator_params.begin(), scenario.generator_params.end());
-    SurfaceMesh s = shapes::generate_shape(scenario.generator, params);
+    SurfaceMesh s;
+    try {
+      s = shapes::generate_shape(scenario.generator, params);
+    } catch (const OptionError& e) {  // a bad generator name or parameter is bad scenario input
+      throw InputError((std::filesystem::path(scenario.folder) / "scenario.json").string(), e.what(),
+                       "geometry");
+    }
     s.source = "generator " + scenario.generator + " (" + scenario.name + ")";
     return s;
   }
@@ -216,8 +251,12 @@ ScenarioOutcome run_scenario(const Scenario& scenario, const std::vector<std::pa
   try {
     SurfaceMesh surface = scenario_surface(scenario, options.read);
     out.result = run_pipeline(std::move(surface), options, progress);
+  } catch (const TopologyError& e) {
+    out.error = e.what();
+    out.error_kind = ScenarioOutcome::ErrorKind::Topology;
   } catch (const InputError& e) {
     out.error = e.what();
+    out.error_kind = ScenarioOutcome::ErrorKind::BadInput;
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.peak_rss_mb = peak_rss_mb();

@@ -65,6 +65,9 @@ struct ScenarioOutcome {
   bool passed = false;
   std::vector<std::string> failures;  // expectation failures, in words
   std::string error;                  // the error the run ended with, if any
+  // What kind of error `error` is: bad input (the scenario file, its geometry file or generator
+  // parameters, a surface that fails the checks) or a topology error of the pipeline.
+  enum class ErrorKind { None, BadInput, Topology } error_kind = ErrorKind::None;
   long hexes = 0;
   double min_scaled_jacobian = 0, mean_scaled_jacobian = 0;
   double hausdorff_relative = 0, curve_deviation_relative = 0;

@@ -107,7 +107,7 @@ TEST(PrimitiveMesh, InvalidOptionsNameTheOption) {
       return e.option();
     }
     return std::string("none");
-  }(), "cell_size_world");
+  }(), "cell-size");  // reaches the user: named as the CLI option
   EXPECT_THROW(resolve_cell_size(GridOptions{}, Box3{}), InputError);
 }
 
