@@ -35,6 +35,19 @@ int main(int argc, char** argv) {
     std::fputs(app.help().c_str(), stderr);
     return kUsageError;
   }
+  if (argv[1][0] != '-') {  // a word that is no subcommand: name it and the valid ones
+    std::string valid;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      known = known || sub->get_name() == argv[1];
+      valid += (valid.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "hexforge: usage error: unknown subcommand '%s'; valid: %s\n",
+                   hf::printable(argv[1]).c_str(), valid.c_str());
+      return kUsageError;
+    }
+  }
 
   try {
     app.parse(argc, argv);

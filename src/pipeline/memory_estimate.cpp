@@ -29,7 +29,8 @@ constexpr double kBytesPerTriangle = 600.0;
 
 std::string gib(double bytes) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, bytes >= 10 * kGiB ? "%.0f" : "%.2g", bytes / kGiB);
+  const double g = bytes / kGiB;
+  std::snprintf(buf, sizeof buf, g >= 1e5 ? "%.2e" : g >= 10 ? "%.0f" : "%.2g", g);
   return buf;
 }
 

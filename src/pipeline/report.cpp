@@ -189,7 +189,7 @@ std::string fidelity_text(const FidelityReport& f) {
   if (!f.surface_closed) {  // no enclosed volume to compare with
     std::string t = text;
     t = t.substr(0, t.rfind("  volume:"));
-    char line[160];
+    char line[256];
     std::snprintf(line, sizeof line, "  volume: mesh %.6g; the surface is open (edges without a second triangle): "
                   "no enclosed volume, no volume difference\n", f.mesh_volume);
     return t + line;

@@ -78,12 +78,18 @@ Scenario load_scenario(const std::string& folder) {
   std::ifstream in(file);
   if (!in) throw InputError(file, "cannot open the scenario file", "", "give a folder holding scenario.json");
   json j;
+  std::string last_key;  // names the key of a value the parser refuses (a number like 1e999)
+  const json::parser_callback_t track = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::key && parsed.is_string()) last_key = parsed.get<std::string>();
+    return true;
+  };
   try {
-    j = json::parse(in);
+    j = json::parse(in, track);
   } catch (const json::parse_error& e) {
     throw InputError(file, std::string("not valid JSON: ") + e.what(), "byte " + std::to_string(e.byte));
-  } catch (const json::exception& e) {  // e.g. out_of_range: a number like 1e999
-    throw InputError(file, std::string("not valid JSON: ") + e.what());
+  } catch (const json::exception& e) {  // out_of_range: a number beyond a double, like 1e999
+    throw InputError(file, std::string("not valid JSON: ") + e.what(),
+                     last_key.empty() ? std::string() : "key \"" + last_key + "\"");
   }
   if (!j.is_object()) throw InputError(file, "the scenario must be a JSON object");
   require_known_keys(j, {"description", "slow", "known_gap", "geometry", "options", "expect"}, file, "top level");

@@ -209,7 +209,7 @@ TEST(Cli, UncapturedFeaturesAreATopologyErrorUnlessAllowed) {
 TEST(Cli, QualityOfMissingMeshFails) {
   ScratchDir dir;
   const auto r = run_hexforge("quality " + quoted(dir.file("none.vtu")), dir.file("out.txt"));
-  EXPECT_TRUE(r.exit_code == kBadInput || r.exit_code == kIo) << r.exit_code << " " << r.output;
+  EXPECT_EQ(r.exit_code, kBadInput) << r.output;  // bad input in every command (was 5 here)
   EXPECT_NE(r.output.find("none.vtu"), std::string::npos) << r.output;
 }
 
