@@ -25,7 +25,7 @@ inline void require_input_file(const std::string& path, const std::string& what 
   if (::stat(path.c_str(), &st) != 0)
     throw InputError(path, "cannot open the " + what + ": " + std::strerror(errno), {},
                      "check the path and the file's permissions");
-  if (S_ISDIR(st.st_mode)) throw InputError(path, "is a folder, not a " + what);
+  if (S_ISDIR(st.st_mode)) throw InputError(path, "is a directory (folder), not a " + what);
   if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) || S_ISSOCK(st.st_mode))
     throw InputError(path, "is a device or socket, not a regular file (" + what + ")");
 }

@@ -626,7 +626,7 @@ TEST(MeshIo, VtuErrorsAreClear) {
                        off, "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">12</DataArray>"),
                "'x' is not a number");
   expect_error("notypes.vtu", vtu_doc("", pts, conn, off, ""), "missing DataArray 'types'");
-  EXPECT_THROW(read_hex_mesh((d / "absent.vtu").string()), IoError);
+  EXPECT_THROW(read_hex_mesh((d / "absent.vtu").string()), InputError);  // bad input (exit 3)
 }
 
 TEST(MeshIo, ReadsAbaqusDeckWithContinuationLines) {

@@ -331,8 +331,8 @@ TEST(PrimitiveMesh, PlateThinnerThanACellIsATopologyError) {
   } catch (const TopologyError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("components 0 (domain: 1)"), std::string::npos) << what;
-    EXPECT_NE(e.hint().find("cell_size_world = "), std::string::npos) << what;
-    const double suggested = std::stod(e.hint().substr(e.hint().find('=') + 1));
+    EXPECT_NE(e.hint().find("--cell-size "), std::string::npos) << what;  // the CLI option, not the field
+    const double suggested = std::stod(e.hint().substr(e.hint().find("--cell-size ") + 12));
     EXPECT_LT(suggested, 1.0 / 24);
     EXPECT_GT(suggested, 0.0);
     // The suggestion works.

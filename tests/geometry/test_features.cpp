@@ -401,10 +401,10 @@ TEST(FeatureFile, ErrorsNameTheLine) {
   expect_error_at_line("same", "add 0 0 0 0.001 0 0\n", 1, "same surface vertex");
 }
 
-TEST(FeatureFile, MissingFileIsIoError) {
+TEST(FeatureFile, MissingFileIsInputError) {  // bad input (exit 3) like every missing input file
   FeatureOptions o;
   o.feature_file = ::testing::TempDir() + "hf_features_does_not_exist.txt";
-  EXPECT_THROW(find_features(fs::grid_box({0, 0, 0}, {1, 1, 1}), o), IoError);
+  EXPECT_THROW(find_features(fs::grid_box({0, 0, 0}, {1, 1, 1}), o), InputError);
 }
 
 TEST(FeatureOptionsTest, BadAngleIsOptionError) {

@@ -452,7 +452,7 @@ TEST(SurfaceCheck, RequireValidSurfaceNamesFileKindCountAndPlaces) {
     EXPECT_NE(e.defect().find("open_boundary_edges: 3"), std::string::npos) << e.what();
     EXPECT_NE(e.where().find("triangle"), std::string::npos) << e.what();
     EXPECT_NE(e.where().find("edge "), std::string::npos) << e.what();
-    EXPECT_NE(e.hint().find("weld_tolerance_world"), std::string::npos) << e.what();
+    EXPECT_NE(e.hint().find("--weld-tolerance"), std::string::npos) << e.what();
   }
   const std::string text = r.text();
   EXPECT_NE(text.find("open_boundary_edges: 3"), std::string::npos) << text;
