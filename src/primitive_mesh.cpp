@@ -570,7 +570,12 @@ double round_down_3(double v) {
   // A cell fits a wall of thickness t with gap g on both sides for any alignment if t >= h (2 + 2g).
   double suggestion = 0.5 * h;
   if (thickness > 0.0) suggestion = std::min(suggestion, thickness / (2.0 + 2.0 * c.gap_world / h));
-  suggestion = round_down_3(std::max(suggestion, h / 8.0));
+  suggestion = std::max(suggestion, h / 8.0);
+  // Never more than the part's thinnest extent allows (a cell far larger than the part: --cell-size
+  // 1e9 on a unit cube used to suggest half of it, again and again).
+  const double shortest = c.domain.bounds().size().minCoeff();
+  if (shortest > 0.0) suggestion = std::min(suggestion, shortest / (2.0 + 2.0 * c.gap_world / h));
+  suggestion = round_down_3(suggestion);
   throw TopologyError(what, where, "--cell-size " + fmt(suggestion) + " (or a smaller --gap)", suggestion);
 }
 

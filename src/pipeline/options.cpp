@@ -13,6 +13,7 @@ namespace {
 
 std::string range_text(double lo, double hi) {
   std::ostringstream s;
+  s.precision(10);  // 1.000001 (penalty-growth's exclusive bound 1) must not print as 1
   s << "[" << lo << ", " << hi << "]";
   return s.str();
 }

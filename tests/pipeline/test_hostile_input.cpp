@@ -222,6 +222,21 @@ TEST(Hostile, UnknownSubcommandIsNamed) {
   expect_run("frobnicate", kUsage, "unknown subcommand 'frobnicate'", dir);
 }
 
+// A cell far larger than the part suggests a size the part can take, not half the cell again.
+TEST(Hostile, HugeCellSuggestsASizeThePartCanTake) {
+  ScratchDir dir;
+  const std::string box = write_box(dir);
+  expect_run("mesh " + quoted(box) + " -q -o " + quoted(dir.file("m.vtu")) + " --cell-size 1e9", 4, "--cell-size 0.333",
+             dir);
+}
+
+// An exclusive bound is not printed rounded onto the excluded value.
+TEST(Hostile, RangeBoundsArePrintedExactly) {
+  ScratchDir dir;
+  expect_run("mesh " + quoted(write_box(dir)) + " -q -o " + quoted(dir.file("m.vtu")) + " --penalty-growth 1", kUsage,
+             "[1.000001, 1000000]", dir);
+}
+
 TEST(Hostile, MissingOutputFolderIsReportedBeforeTheRun) {
   ScratchDir dir;
   // A grid that would take minutes: the error comes first.
