@@ -13,6 +13,7 @@
 
 #include "src/common/errors.hpp"
 #include "src/common/input_file.hpp"
+#include "src/common/text.hpp"
 
 namespace hf {
 namespace {
@@ -211,7 +212,7 @@ std::vector<int> edge_path(const SurfaceMesh& s, const EdgeTable& et, int a, int
 
 FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& options, FeatureReport* report) {
   if (!(options.angle_degrees > 0.0 && options.angle_degrees < 180.0))
-    throw OptionError("angle_degrees", "must lie in (0, 180), got " + std::to_string(options.angle_degrees));
+    throw OptionError("angle_degrees", "must lie in (0, 180), got " + fmt(options.angle_degrees));
   if (!(options.snap_tolerance_relative >= 0.0))
     throw OptionError("snap_tolerance_relative", "must be >= 0");
   if (surface.triangles.empty()) throw InputError(surface.source, "surface has no triangles");
@@ -275,7 +276,7 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
         msg << "point (" << p.x() << ", " << p.y() << ", " << p.z() << ") is " << d
             << " from the nearest surface vertex, more than the tolerance " << tol;
         throw InputError(file, msg.str(), "line " + std::to_string(ed.line),
-                         "check the units: a point must lie within " + std::to_string(options.snap_tolerance_relative * 100.0).substr(0, 4) +
+                         "check the units: a point must lie within " + fmt(options.snap_tolerance_relative * 100.0) +
                              "% of the bounding-box diagonal of a surface vertex");
       }
       return v;

@@ -12,6 +12,7 @@
 
 #include "geometry/internal/shapes_cdt.hpp"
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 
 namespace hf::shapes {
 namespace {
@@ -20,7 +21,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 void require_positive(const char* option, double value) {
   if (!(value > 0.0) || !std::isfinite(value))
-    throw OptionError(option, "must be a positive finite number, got " + std::to_string(value));
+    throw OptionError(option, "must be a positive finite number, got " + fmt(value));
 }
 
 void require_at_least(const char* option, int value, int minimum) {

@@ -6,6 +6,7 @@
 
 #include "geometry/shapes.hpp"
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 
 namespace hf::shapes {
 namespace {
@@ -44,13 +45,13 @@ class Args {
   double num(const std::string& key) const { return values_.at(key); }
   double positive(const std::string& key) const {
     const double v = num(key);
-    require(v > 0.0, shape_ + "." + key, "must be positive, got " + std::to_string(v));
+    require(v > 0.0, shape_ + "." + key, "must be positive, got " + fmt(v));
     return v;
   }
   int count(const std::string& key, int minimum, int multiple_of = 1) const {
     const double v = num(key);
     require(v == std::floor(v) && v >= minimum && v <= 1e6, shape_ + "." + key,
-            "must be an integer >= " + std::to_string(minimum) + ", got " + std::to_string(v));
+            "must be an integer >= " + std::to_string(minimum) + ", got " + fmt(v));
     const int n = static_cast<int>(v);
     require(n % multiple_of == 0, shape_ + "." + key, "must be a multiple of " + std::to_string(multiple_of));
     return n;

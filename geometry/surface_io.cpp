@@ -18,6 +18,7 @@
 #include "geometry/surface_io_detail.hpp"
 #include "src/common/atomic_file.hpp"
 #include "src/common/input_file.hpp"
+#include "src/common/text.hpp"
 
 namespace hf {
 
@@ -206,7 +207,7 @@ std::string bytes_stl(const SurfaceMesh& s) {
 void check_options(const ReadOptions& opts) {
   if (!(opts.weld_tolerance_world >= 0.0) || !std::isfinite(opts.weld_tolerance_world))
     throw OptionError("weld_tolerance_world", "must be a finite number >= 0, got " +
-                                                  std::to_string(opts.weld_tolerance_world));
+                                                  fmt(opts.weld_tolerance_world));
 }
 
 struct CellKey {
