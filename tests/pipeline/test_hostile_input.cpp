@@ -278,3 +278,24 @@ TEST(Printable, EscapesControlAndInvalidBytesKeepsUtf8) {
 
 }  // namespace
 }  // namespace hf
+
+namespace hf {
+namespace {
+
+// Meshing the same input twice gives byte-identical mesh files (all threads: the default).
+TEST(Determinism, SameInputTwiceGivesByteIdenticalMeshFiles) {
+  ScratchDir dir;
+  const std::string part = dir.file("l_block.stl");
+  write_surface(part, shapes::generate_shape("l_block"));
+  for (const char* ext : {".vtu", ".msh"}) {
+    const std::string a = dir.file(std::string("a") + ext), b = dir.file(std::string("b") + ext);
+    ASSERT_EQ(run_hexforge("mesh " + quoted(part) + " --cells 10 -q -o " + quoted(a), dir.file("a.txt")).exit_code, 0);
+    ASSERT_EQ(run_hexforge("mesh " + quoted(part) + " --cells 10 -q -o " + quoted(b), dir.file("b.txt")).exit_code, 0);
+    const std::string x = test::read_text(a), y = test::read_text(b);
+    EXPECT_FALSE(x.empty());
+    EXPECT_TRUE(x == y) << ext << " differs between two runs";
+  }
+}
+
+}  // namespace
+}  // namespace hf
