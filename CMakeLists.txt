@@ -112,3 +112,5 @@ target_compile_definitions(hexforge PRIVATE HEXFORGE_VERSION="${PROJECT_VERSION}
 enable_testing()
 add_subdirectory(tests)
 add_subdirectory(bench)
+option(HEXFORGE_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+add_subdirectory(fuzz)
