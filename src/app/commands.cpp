@@ -314,6 +314,7 @@ int Commands::run_regress() {
 }
 
 int Commands::run_compare() {
+  require_distinct_outputs({{csv_path_, "--csv"}, {json_path_, "--json"}});
   const Scenario scenario = load_scenario(scenario_);
   std::vector<std::string> presets;
   if (solvers_.empty()) presets = smoothing_preset_names();

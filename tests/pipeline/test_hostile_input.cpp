@@ -61,6 +61,9 @@ TEST(Hostile, MissingInputIsBadInputInEveryCommand) {
              kBadInput, "nowhere.txt", dir);
   expect_run("run " + quoted(scenario(dir, "no_file", R"({"geometry": {"file": "nowhere.stl"}})")) + " -q", kBadInput,
              "nowhere.stl", dir);
+  for (const char* command : {"run", "compare", "regress"})
+    expect_run(std::string(command) + " " + quoted(dir.file("no_such_scenario")) + " -q", kBadInput, "no_such_scenario",
+               dir);
   // A bad generator parameter is bad scenario input too, not a usage error.
   expect_run("run " + quoted(scenario(dir, "bad_param", R"({"geometry": {"generator": "box", "params": {"size_x": -1}}})")) +
                  " -q",
@@ -245,6 +248,19 @@ TEST(Hostile, MissingOutputFolderIsReportedBeforeTheRun) {
   EXPECT_EQ(r.exit_code, kIo) << r.output;
   EXPECT_NE(r.output.find("does not exist"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("primitive"), std::string::npos) << r.output;  // no stage ran
+}
+
+// Every command's outputs: a missing folder is an I/O error (5) before any work.
+TEST(Hostile, EveryCommandChecksItsOutputFolderFirst) {
+  ScratchDir dir;
+  const std::string mesh = dir.file("block.vtu");
+  write_mesh(mesh, test::block_mesh(1, 1, 1, 1.0));
+  const std::string nowhere = quoted(dir.file("nowhere/x.json"));
+  expect_run("quality " + quoted(mesh) + " --json " + nowhere, kIo, "does not exist", dir);
+  expect_run("regress " + quoted(dir.path().string()) + " -q --csv " + nowhere, kIo, "does not exist", dir);
+  expect_run("mesh " + quoted(write_box(dir)) + " --cells 4 -q -o " + quoted(dir.file("m.vtu")) + " --report " + nowhere,
+             kIo, "does not exist", dir);
+  EXPECT_FALSE(fs::exists(dir.file("m.vtu")));
 }
 
 TEST(Hostile, AnOutputNameOf250CharactersWorks) {
