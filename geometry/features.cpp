@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "src/common/errors.hpp"
+#include "src/common/input_file.hpp"
+#include "src/common/text.hpp"
 
 namespace hf {
 namespace {
@@ -103,8 +105,9 @@ struct Edit {
 };
 
 std::vector<Edit> parse_feature_file(const std::string& path) {
+  require_input_file(path, "feature file");  // missing, a folder, a device: bad input (exit 3)
   std::ifstream in(path);
-  if (!in) throw IoError("cannot open feature file '" + path + "'");
+  if (!in) throw InputError(path, "cannot open the feature file");
   std::vector<Edit> edits;
   std::string raw;
   int line_no = 0;
@@ -383,7 +386,7 @@ bool is_noise(const CurveMeasure& m, double diagonal_world, const FeatureOptions
 
 FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& options, FeatureReport* report) {
   if (!(options.angle_degrees > 0.0 && options.angle_degrees < 180.0))
-    throw OptionError("angle_degrees", "must lie in (0, 180), got " + std::to_string(options.angle_degrees));
+    throw OptionError("angle_degrees", "must lie in (0, 180), got " + fmt(options.angle_degrees));
   if (!(options.snap_tolerance_relative >= 0.0))
     throw OptionError("snap_tolerance_relative", "must be >= 0");
   if (options.noise_max_rounds < 0 || options.noise_closed_min_edges < 0 || options.noise_steady_min_edges < 0 ||
@@ -454,7 +457,8 @@ FeatureGraph find_features(const SurfaceMesh& surface, const FeatureOptions& opt
         msg << "point (" << p.x() << ", " << p.y() << ", " << p.z() << ") is " << d
             << " from the nearest surface vertex, more than the tolerance " << tol;
         throw InputError(file, msg.str(), "line " + std::to_string(ed.line),
-                         "check the units, or raise snap_tolerance_relative");
+                         "check the units: a point must lie within " + fmt(options.snap_tolerance_relative * 100.0) +
+                             "% of the bounding-box diagonal of a surface vertex");
       }
       return v;
     };

@@ -570,8 +570,13 @@ double round_down_3(double v) {
   // A cell fits a wall of thickness t with gap g on both sides for any alignment if t >= h (2 + 2g).
   double suggestion = 0.5 * h;
   if (thickness > 0.0) suggestion = std::min(suggestion, thickness / (2.0 + 2.0 * c.gap_world / h));
-  suggestion = round_down_3(std::max(suggestion, h / 8.0));
-  throw TopologyError(what, where, "cell_size_world = " + fmt(suggestion) + " (or a smaller gap_cells)", suggestion);
+  suggestion = std::max(suggestion, h / 8.0);
+  // Never more than the part's thinnest extent allows (a cell far larger than the part: --cell-size
+  // 1e9 on a unit cube used to suggest half of it, again and again).
+  const double shortest = c.domain.bounds().size().minCoeff();
+  if (shortest > 0.0) suggestion = std::min(suggestion, shortest / (2.0 + 2.0 * c.gap_world / h));
+  suggestion = round_down_3(suggestion);
+  throw TopologyError(what, where, "--cell-size " + fmt(suggestion) + " (or a smaller --gap)", suggestion);
 }
 
 HexMesh build_hex_mesh(const Classifier& c, const std::vector<std::uint8_t>& state) {
@@ -653,7 +658,7 @@ GridSpec resolve_grid(const GridOptions& options, const Box3& bounds) {
     }
     nodes *= cells + 1.0;
     if (!(nodes <= kMaxGridNodes))
-      throw OptionError("cell_size_world", "cell size " + fmt(h) + " gives a grid of more than 2^31 nodes; use a larger cell");
+      throw OptionError("cell-size", "cell size " + fmt(h) + " gives a grid of more than 2^31 nodes; use a larger --cell-size or fewer --cells");
     g.dims[a] = static_cast<int>(cells);
   }
   return g;

@@ -7,11 +7,12 @@
 #include "src/app/commands.hpp"
 #include "src/app/exit_codes.hpp"
 #include "src/common/errors.hpp"
+#include "src/common/text.hpp"
 
 namespace {
 
 int report_error(const char* kind, const std::exception& e, int code) {
-  std::fprintf(stderr, "hexforge: %s: %s\n", kind, e.what());
+  std::fprintf(stderr, "hexforge: %s: %s\n", kind, hf::printable(e.what()).c_str());
   return code;
 }
 
@@ -33,6 +34,19 @@ int main(int argc, char** argv) {
   if (argc <= 1) {  // a bare "hexforge": show what it can do, not just "a subcommand is required"
     std::fputs(app.help().c_str(), stderr);
     return kUsageError;
+  }
+  if (argv[1][0] != '-') {  // a word that is no subcommand: name it and the valid ones
+    std::string valid;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      known = known || sub->get_name() == argv[1];
+      valid += (valid.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "hexforge: usage error: unknown subcommand '%s'; valid: %s\n",
+                   hf::printable(argv[1]).c_str(), valid.c_str());
+      return kUsageError;
+    }
   }
 
   try {

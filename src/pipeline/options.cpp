@@ -13,6 +13,7 @@ namespace {
 
 std::string range_text(double lo, double hi) {
   std::ostringstream s;
+  s.precision(10);  // 1.000001 (penalty-growth's exclusive bound 1) must not print as 1
   s << "[" << lo << ", " << hi << "]";
   return s.str();
 }
@@ -200,6 +201,12 @@ std::vector<OptionSpec> make_specs() {
   add("refine-max-cells", "N", "no retry whose grid would have more cells than N (default 20,000,000)",
       [](PipelineOptions& o, const std::string& s) {
         o.refine_max_grid_cells = parse_integer_option("refine-max-cells", s, 1, 4000000000L);
+      });
+  add("max-memory-gb", "GIB",
+      "refuse a run whose estimated peak memory exceeds this many GiB, before allocating (default 0: half "
+      "of the physical memory)",
+      [](PipelineOptions& o, const std::string& s) {
+        o.max_memory_gb = parse_number_option("max-memory-gb", s, 0.0, 1e9);
       });
   return v;
 }

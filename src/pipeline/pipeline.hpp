@@ -99,6 +99,9 @@ struct PipelineOptions {
   // After a topology error or curves without a path, refine there (one level finer each time) and
   // retry, at most this many times; then the error.
   int adaptive_retries = 4;
+  // Refuse a run whose estimated peak memory (estimate_run_memory) exceeds this many GiB, before
+  // anything large is allocated; 0: half of the physical memory (or of a lower cgroup / ulimit cap).
+  double max_memory_gb = 0.0;
 };
 
 // What the validity rescue did (PipelineResult::rescue).
