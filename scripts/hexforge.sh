@@ -28,6 +28,8 @@ install_missing() {
 build() {
   # ccache keys on paths relative to the folder above the checkout: clones and worktrees share objects.
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
+  # CI builds from scratch: a cache left by edits made during a build must never decide its objects.
+  if [ -n "${CI:-}" ]; then export CCACHE_DISABLE=1; fi
   local jobs; jobs=$(nproc 2>/dev/null || echo 2)
   [ -f build/CMakeCache.txt ] || cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j"$jobs" "$@"

@@ -412,7 +412,9 @@ void place_double(HexMesh& m, const EnvelopeLayer& step1, const std::vector<Boun
     } else if (normal[v].norm() > 0.0) {
       // Seek the target from where the smoothed normal meets the surface, not from v itself.
       Vec3 hit;
-      if (ray_to_surface(domain, inner, normal[v], kRayReachEdges * mean_edge, 1e-3 * mean_edge, hit)) query = hit;
+      // Reach in the node's own edges (an adaptive mesh has several sizes; uniform: the mean edge).
+      const double edge = length_count[t] > 0 ? length_sum[t] / length_count[t] : mean_edge;
+      if (ray_to_surface(domain, inner, normal[v], kRayReachEdges * edge, 1e-3 * edge, hit)) query = hit;
     }
     inner_of[t] = inner;
     if (outer_of[t] >= 0) m.positions[outer_of[t]] = constraint_target(domain, query, m.constraints[outer_of[t]]);

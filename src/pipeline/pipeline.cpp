@@ -273,6 +273,13 @@ std::optional<TopologyError> unresolved_features_error(const PathReport& report,
 
 namespace {
 
+// Three significant digits, rounded down (a suggested size must not round up past what works).
+double round_down_3(double v) {
+  if (!(v > 0.0)) return v;
+  const double e = std::pow(10.0, std::floor(std::log10(v)) - 2.0);
+  return std::floor(v / e) * e;
+}
+
 // Stages 2 and 3 on an adaptive grid: sizing field, refined grid, primitive mesh, characteristic
 // nodes; where the topology or a curve is lost, a finer size is asked there and the grid refined
 // again (adaptive_retries times), then the TopologyError.
@@ -281,6 +288,7 @@ void adaptive_primitive_mesh(const SurfaceMesh& surface, PipelineResult& r, cons
                              PrimitiveMesh& primitive, CharacteristicNodes& nodes, StageClock& clock,
                              const ProgressFn& progress) {
   r.adaptive = true;
+  require_memory_within_limit(surface, o, coarsest);  // the level-0 grid; the refinement has its own budget
   double finest = o.finest_cell_size_world;
   if (!(finest > 0.0)) finest = coarsest / std::pow(3.0, o.refinement.max_levels);
   finest = std::min(finest, coarsest);
@@ -365,8 +373,22 @@ void adaptive_primitive_mesh(const SurfaceMesh& surface, PipelineResult& r, cons
     } catch (const TopologyError& e) {
       clock.lap("primitive mesh");
       const long cells = refined.mesh.hex_count();
-      if (attempt >= o.adaptive_retries || places.empty() || cells == last_cells || refined.report.stopped_at_max_cells)
+      if (attempt >= o.adaptive_retries || places.empty() || cells == last_cells || refined.report.stopped_at_max_cells) {
+        // Giving up. When the coarsest cell is larger than the part can take, or the size asked is
+        // below what the levels reach from it, the way out is a smaller coarsest cell (or more levels).
+        double asked = coarsest;
+        for (const RefinePlace& p : places) asked = std::min(asked, p.cell_size_world);
+        const double gap = o.grid.gap_cells;
+        const double shortest = bounding_box(surface).size().minCoeff();
+        if (coarsest > shortest / (2.0 + 2.0 * gap) || asked < finest * (1.0 - 1e-9)) {
+          const double size = round_down_3(std::min(0.5 * coarsest, shortest / (2.0 + 2.0 * gap)));
+          throw TopologyError(e.defect(), e.where(),
+                              "--cell-size " + fmt(size) + " (a smaller coarsest cell), or --max-levels " +
+                                  std::to_string(o.refinement.max_levels + 1) + ", or a smaller --gap",
+                              size);
+        }
         throw;
+      }
       last_cells = cells;
       for (const RefinePlace& p : places) sizing.add_sample(p.point, std::max(finest, p.cell_size_world));
       r.refinements.push_back(e.defect() + "; refining locally at " + std::to_string(places.size()) + " place(s)");

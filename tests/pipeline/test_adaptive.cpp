@@ -44,7 +44,8 @@ void expect_valid_structure(const PipelineResult& r) {
 }
 
 TEST(Adaptive, PlateWithASmallHoleIsRefinedOnlyAroundTheHole) {
-  // 8 x 8 x 1 plate, one hole of radius 0.15 at (2, 2): coarsest cells 1/3.
+  // 8 x 8 x 2 plate, one hole of radius 0.15 at (2, 2): coarsest cells 1/3 (six across the plate,
+  // more than the wall rule's four, so only the hole asks for finer cells).
   const SurfaceMesh plate = shapes::extrusion({{0, 0}, {8, 0}, {8, 8}, {0, 8}}, {[] {
                                                 std::vector<shapes::Point2> hole;
                                                 for (int k = 0; k < 24; ++k) {
@@ -53,7 +54,7 @@ TEST(Adaptive, PlateWithASmallHoleIsRefinedOnlyAroundTheHole) {
                                                 }
                                                 return hole;
                                               }()},
-                                              0.0, 1.0);
+                                              0.0, 2.0);
   const PipelineResult r = run_pipeline(plate, adaptive_options(24));
   expect_valid_structure(r);
   const PrimitiveCells p = primitive_cells(r);
@@ -63,10 +64,7 @@ TEST(Adaptive, PlateWithASmallHoleIsRefinedOnlyAroundTheHole) {
     const double d = std::hypot(p.centre[h].x() - 2.0, p.centre[h].y() - 2.0);
     if (p.size[h] < coarsest * 0.99) {
       ++fine;
-      // Refined cells stay near the hole (or near the plate's faces, which a 1-thick plate on
-      // 1/3 cells needs: thickness / 4 asks 0.25 < 1/3).
-      EXPECT_TRUE(d < 0.15 + 6.0 * coarsest || p.centre[h].z() < 0.34 || p.centre[h].z() > 0.66)
-          << "refined cell at " << p.centre[h].transpose();
+      EXPECT_LT(d, 0.15 + 6.0 * coarsest) << "refined cell at " << p.centre[h].transpose();
     }
     if (d > 4.0 && p.size[h] >= coarsest * 0.99) ++coarse_far;
   }
