@@ -16,6 +16,7 @@
 
 #include "geometry/internal/closest_bvh.hpp"
 #include "src/common/errors.hpp"
+#include "src/common/parallel.hpp"
 #include "src/common/text.hpp"
 
 namespace hf {
@@ -76,39 +77,6 @@ void validate_input(const SurfaceMesh& s, const FeatureGraph& g) {
         throw InputError(s.source, "feature curve " + std::to_string(c) + " names vertex " + std::to_string(v) +
                                        " of " + std::to_string(nv),
                          "", "build the feature graph from this surface");
-}
-
-// Runs body(i) for i in [0, n) on `threads` threads; each i must write only its own results.
-template <class Body>
-void parallel_for(long n, int threads, const Body& body) {
-  if (n <= 0) return;
-  threads = static_cast<int>(std::min<long>(threads, (n + 255) / 256));
-  if (threads <= 1) {
-    for (long i = 0; i < n; ++i) body(i);
-    return;
-  }
-  std::atomic<long> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&] {
-    try {
-      for (;;) {
-        const long b = next.fetch_add(256);
-        if (b >= n) break;
-        const long e = std::min(n, b + 256);
-        for (long i = b; i < e; ++i) body(i);
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next = n;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 double clamp_size(double h, const SizingOptions& o) { return std::clamp(h, o.finest_world, o.coarsest_world); }

@@ -1,16 +1,14 @@
 #include "src/adaptive_primitive_mesh.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
-#include <mutex>
 #include <numeric>
 #include <string>
 #include <thread>
 
 #include "src/common/errors.hpp"
+#include "src/common/parallel.hpp"
 #include "src/common/text.hpp"
 #include "src/quality.hpp"
 
@@ -97,50 +95,26 @@ struct Cells {
 void classify(const Cells& c, int threads, std::vector<std::uint8_t>& state, long& by_sdf, long& exact) {
   const double err = std::max(0.0, c.domain.distance_error_world());
   const double band = c.domain.band_width_world();
-  const long n = static_cast<long>(state.size());
-  std::atomic<long> next{0}, n_sdf{0}, n_exact{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-  auto work = [&] {
-    try {
-      long ls = 0, le = 0;
-      for (;;) {
-        const long h0 = next.fetch_add(1024);
-        if (h0 >= n) break;
-        for (long h = h0; h < std::min(n, h0 + 1024); ++h) {
-          const int hx = static_cast<int>(h);
-          const Vec3 lo = c.lo[hx] - Vec3::Constant(c.gap(hx)), hi = c.hi[hx] + Vec3::Constant(c.gap(hx));
-          const double radius = 0.5 * (hi - lo).norm() + 0.5 * (c.hi[hx] + c.lo[hx] - 2.0 * c.centre[hx]).norm();
-          const double s = c.domain.signed_distance(c.centre[hx]);
-          const double lb = std::min(std::abs(s), band) - err;
-          std::uint8_t st = 0;
-          if (s > 0.0 && lb > 0.0) {
-            ++ls;
-          } else if (s < 0.0 && lb > radius) {
-            ++ls;
-            if (c.domain.inside(c.centre[hx])) st = kKept;
-          } else {
-            ++le;
-            if (!c.domain.box_intersects_surface(lo, hi) && c.domain.inside(c.centre[hx])) st = kKept;
-          }
-          state[h] = st;
-        }
-      }
-      n_sdf += ls;
-      n_exact += le;
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next = n;
+  std::vector<std::uint8_t> decided_by_sdf(state.size(), 0);
+  parallel_for(static_cast<long>(state.size()), threads, [&](long h) {
+    const int hx = static_cast<int>(h);
+    const Vec3 lo = c.lo[hx] - Vec3::Constant(c.gap(hx)), hi = c.hi[hx] + Vec3::Constant(c.gap(hx));
+    const double radius = 0.5 * (hi - lo).norm() + 0.5 * (c.hi[hx] + c.lo[hx] - 2.0 * c.centre[hx]).norm();
+    const double s = c.domain.signed_distance(c.centre[hx]);
+    const double lb = std::min(std::abs(s), band) - err;
+    std::uint8_t st = 0;
+    if (s > 0.0 && lb > 0.0) {
+      decided_by_sdf[h] = 1;  // surely outside
+    } else if (s < 0.0 && lb > radius) {
+      decided_by_sdf[h] = 1;  // a ball around the grown box misses the surface: inside iff the centre is
+      if (c.domain.inside(c.centre[hx])) st = kKept;
+    } else if (!c.domain.box_intersects_surface(lo, hi) && c.domain.inside(c.centre[hx])) {
+      st = kKept;
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-  by_sdf = n_sdf;
-  exact = n_exact;
+    state[h] = st;
+  });
+  by_sdf = std::count(decided_by_sdf.begin(), decided_by_sdf.end(), 1);
+  exact = static_cast<long>(state.size()) - by_sdf;
 }
 
 // ---- manifold repair on any conforming hex mesh -----------------------------------------------------
@@ -413,12 +387,6 @@ std::vector<int> thin_hexes(const Cells& c, const std::vector<std::uint8_t>& sta
     if (s < 0.0 || s <= 0.5 * (c.hi[h] - c.lo[h]).norm() + err) out.push_back(h);
   }
   return out;
-}
-
-double round_down_3(double v) {
-  if (!(v > 0.0)) return v;
-  const double e = std::pow(10.0, std::floor(std::log10(v)) - 2.0);
-  return std::floor(v / e) * e;
 }
 
 }  // namespace

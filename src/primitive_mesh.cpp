@@ -470,11 +470,6 @@ TopologyCount count_topology(const Lattice& L, const std::vector<std::uint8_t>& 
 }
 
 // ---- diagnostics for a topology mismatch ---------------------------------------------------------
-double round_down_3(double v) {
-  if (!(v > 0.0)) return v;
-  const double e = std::pow(10.0, std::floor(std::log10(v)) - 2.0);
-  return std::floor(v / e) * e;
-}
 
 [[noreturn]] void throw_topology_error(const Classifier& c, const std::vector<std::uint8_t>& state,
                                        const ExpectedTopology& expected, const TopologyCount& found,
@@ -619,6 +614,12 @@ HexMesh build_hex_mesh(const Classifier& c, const std::vector<std::uint8_t>& sta
 }
 
 }  // namespace
+
+double round_down_3(double v) {
+  if (!(v > 0.0)) return v;
+  const double e = std::pow(10.0, std::floor(std::log10(v)) - 2.0);
+  return std::floor(v / e) * e;
+}
 
 bool block_is_manifold(int mask) { return block_tables().badness.at(static_cast<size_t>(mask)) == 0; }
 

@@ -101,6 +101,10 @@ GridSpec resolve_grid(const GridOptions& options, const Box3& bounds);
 PrimitiveMesh build_primitive_mesh(const Domain& domain, const ExpectedTopology& expected,
                                    const GridOptions& options, const ProgressFn& progress = {});
 
+// A suggested cell size for a message: three significant digits, rounded down (never up past what
+// works).
+double round_down_3(double value);
+
 // The repair's local criterion: is the boundary of the filled cells of a 2x2x2 block a 2-manifold at
 // the block's centre vertex (no edge or vertex contact, nor their complements)? Bit
 // dx | dy << 1 | dz << 2 of `mask` is the cell at offset (dx, dy, dz). Mask in [0, 255].

@@ -384,38 +384,55 @@ RefinedGrid refine_grid(const GridSpec& grid, const RefinementOptions& options, 
   // cell around it, so its cells are never next to a transition of level l.
   std::vector<std::unordered_set<std::uint64_t>> marks(L);
   std::vector<std::vector<std::uint64_t>> refined(L + 1);  // fully marked cells, sorted
-  for (int l = L - 1; l >= 0; --l) {
-    std::vector<std::uint64_t> split = want[l];
-    if (l + 1 < L)
-      for (std::uint64_t key : marks[l + 1]) {
-        const Point n = unpack(key);
-        std::array<std::array<int, 2>, 3> range;
-        for (int a = 0; a < 3; ++a)
-          range[a] = n[a] % 3 == 0 ? std::array<int, 2>{n[a] / 3 - 1, n[a] / 3} : std::array<int, 2>{n[a] / 3, n[a] / 3};
-        for (int i = range[0][0]; i <= range[0][1]; ++i)
-          for (int j = range[1][0]; j <= range[1][1]; ++j)
-            for (int k = range[2][0]; k <= range[2][1]; ++k)
-              if (lv[l].in(i, j, k)) split.push_back(pack(i, j, k));
+  auto settle = [&](int levels) {
+    marks.assign(L, {});
+    refined.assign(L + 1, {});
+    rep.closure_marks_added = 0;
+    rep.marked_nodes = 0;
+    for (int l = levels - 1; l >= 0; --l) {
+      std::vector<std::uint64_t> split = want[l];
+      if (l + 1 < levels)
+        for (std::uint64_t key : marks[l + 1]) {
+          const Point n = unpack(key);
+          std::array<std::array<int, 2>, 3> range;
+          for (int a = 0; a < 3; ++a)
+            range[a] = n[a] % 3 == 0 ? std::array<int, 2>{n[a] / 3 - 1, n[a] / 3} : std::array<int, 2>{n[a] / 3, n[a] / 3};
+          for (int i = range[0][0]; i <= range[0][1]; ++i)
+            for (int j = range[1][0]; j <= range[1][1]; ++j)
+              for (int k = range[2][0]; k <= range[2][1]; ++k)
+                if (lv[l].in(i, j, k)) split.push_back(pack(i, j, k));
+        }
+      std::sort(split.begin(), split.end());
+      split.erase(std::unique(split.begin(), split.end()), split.end());
+      auto& m = marks[l];
+      for (std::uint64_t key : split) {
+        const Point c = unpack(key);
+        for (int b = 0; b < 8; ++b) m.insert(pack(c[0] + kCorner[b][0], c[1] + kCorner[b][1], c[2] + kCorner[b][2]));
       }
-    std::sort(split.begin(), split.end());
-    split.erase(std::unique(split.begin(), split.end()), split.end());
-    auto& m = marks[l];
-    for (std::uint64_t key : split) {
-      const Point c = unpack(key);
-      for (int b = 0; b < 8; ++b) m.insert(pack(c[0] + kCorner[b][0], c[1] + kCorner[b][1], c[2] + kCorner[b][2]));
+      const long before = static_cast<long>(m.size());
+      close_marks(lv[l], m);
+      rep.closure_marks_added += static_cast<long>(m.size()) - before;
+      rep.marked_nodes += static_cast<long>(m.size());
+      // Fully marked cells: each has its corner 0 marked.
+      std::vector<std::uint64_t> full;
+      for (std::uint64_t key : m) {
+        const Point c = unpack(key);
+        if (lv[l].in(c[0], c[1], c[2]) && cell_mask(m, c) == 255) full.push_back(key);
+      }
+      std::sort(full.begin(), full.end());
+      refined[l] = std::move(full);
     }
-    const long before = static_cast<long>(m.size());
-    close_marks(lv[l], m);
-    rep.closure_marks_added += static_cast<long>(m.size()) - before;
-    rep.marked_nodes += static_cast<long>(m.size());
-    // Fully marked cells: each has its corner 0 marked.
-    std::vector<std::uint64_t> full;
-    for (std::uint64_t key : m) {
-      const Point c = unpack(key);
-      if (lv[l].in(c[0], c[1], c[2]) && cell_mask(m, c) == 255) full.push_back(key);
-    }
-    std::sort(full.begin(), full.end());
-    refined[l] = std::move(full);
+  };
+  // The closure and the grading refine more than the sizing asked: when the settled grid is over the
+  // budget, the deepest level goes (the coarser ones stay complete and conforming).
+  int levels = L;
+  for (;;) {
+    settle(levels);
+    long estimate = grid.cell_count();
+    for (int l = 0; l < levels; ++l) estimate += 26 * static_cast<long>(refined[l].size());
+    if (estimate <= options.max_cells || levels == 0) break;
+    --levels;
+    rep.stopped_at_max_cells = true;
   }
 
   // C. Emit every cell of every level: the templates of the unrefined ones, in a fixed order.

@@ -87,6 +87,9 @@ std::vector<OptionSpec> make_specs() {
       [](PipelineOptions& o, const std::string& s) {
         o.sizing.curvature_angle_degrees = parse_number_option("curvature-angle", s, 1.0, 90.0);
       });
+  add("grading", "G", "adaptive sizing: the asked size grows at most G per unit distance away from where it is "
+                      "asked (default 1)",
+      [](PipelineOptions& o, const std::string& s) { o.sizing.grading = parse_number_option("grading", s, 0.01, 100.0); });
   add("max-refined-cells", "N", "adaptive: budget of cells of the refined grid (default 2,000,000)",
       [](PipelineOptions& o, const std::string& s) {
         o.refinement.max_cells = parse_integer_option("max-refined-cells", s, 1, 2000000000L);

@@ -273,11 +273,14 @@ std::optional<TopologyError> unresolved_features_error(const PathReport& report,
 
 namespace {
 
-// Three significant digits, rounded down (a suggested size must not round up past what works).
-double round_down_3(double v) {
-  if (!(v > 0.0)) return v;
-  const double e = std::pow(10.0, std::floor(std::log10(v)) - 2.0);
-  return std::floor(v / e) * e;
+// The distance field and closest points for cells of size h: the voxel follows the cell size, the
+// band covers the gap and both envelope layers.
+std::unique_ptr<Domain> make_domain(const SurfaceMesh& surface, const FeatureGraph& features, const PipelineOptions& o,
+                                    double h) {
+  DomainOptions d;
+  d.voxel_size_world = h / distance_field_voxels_per_cell(o, surface, h);
+  d.band_width_world = (o.band_cells + o.grid.gap_cells) * h;
+  return make_surface_domain(surface, features, d);
 }
 
 // Stages 2 and 3 on an adaptive grid: sizing field, refined grid, primitive mesh, characteristic
@@ -312,10 +315,7 @@ void adaptive_primitive_mesh(const SurfaceMesh& surface, PipelineResult& r, cons
   // The field answers the classification's fast path and the envelope's rays: at the coarsest cell's
   // resolution, the cells near the surface are tested exactly anyway.
   report_progress(progress, "distance", 0.0, "cell size " + fmt(coarsest));
-  DomainOptions domain_options;
-  domain_options.voxel_size_world = coarsest / distance_field_voxels_per_cell(o, surface, coarsest);
-  domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * coarsest;
-  domain = make_surface_domain(surface, r.features, domain_options);
+  domain = make_domain(surface, r.features, o, coarsest);
   clock.lap("distance field");
 
   GridOptions grid_options = o.grid;
@@ -427,10 +427,7 @@ PipelineResult run_pipeline(SurfaceMesh surface, const PipelineOptions& input_op
     // The distance field's voxel follows the cell size; its band covers the gap and the envelope layers.
     require_memory_within_limit(surface, o, h);  // before the field and the grid are allocated
     report_progress(progress, "distance", 0.0, "cell size " + fmt(h));
-    DomainOptions domain_options;
-    domain_options.voxel_size_world = h / distance_field_voxels_per_cell(o, surface, h);
-    domain_options.band_width_world = (o.band_cells + o.grid.gap_cells) * h;
-    domain = make_surface_domain(surface, r.features, domain_options);
+    domain = make_domain(surface, r.features, o, h);
     clock.lap("distance field");
 
     // 2. Primitive mesh, with the domain's topology or a TopologyError.

@@ -254,6 +254,26 @@ TEST(RefinedGrid, RefiningAroundOnePointLeavesFarCellsCoarse) {
   EXPECT_NEAR(g.report.min_scaled_jacobian, c.min_sj, 1e-12);
 }
 
+TEST(RefinedGrid, ABudgetDropsTheDeepestLevelsAndStaysConforming) {
+  const GridSpec grid = unit_grid(6, 6, 6);
+  RefinementOptions o;
+  o.max_levels = 3;
+  const Vec3 p = grid.origin + Vec3(3.1, 2.9, 3.05);
+  auto near_p = [&](int, const Vec3& lo, const Vec3& hi) { return (p.cwiseMax(lo).cwiseMin(hi) - p).norm() < 0.5; };
+  const RefinedGrid full = refine_grid(grid, o, near_p);
+  ASSERT_EQ(full.levels_used, 4);
+  EXPECT_FALSE(full.report.stopped_at_max_cells);
+  o.max_cells = full.mesh.hex_count() / 3;
+  const RefinedGrid capped = refine_grid(grid, o, near_p);
+  EXPECT_TRUE(capped.report.stopped_at_max_cells);
+  EXPECT_LT(capped.levels_used, full.levels_used);
+  EXPECT_LE(capped.mesh.hex_count(), o.max_cells * 2);  // the estimate counts cubes, not template hexes
+  const GridCheck c = check_grid(capped);
+  EXPECT_EQ(c.unmatched_inside, 0);
+  EXPECT_EQ(c.faces_over_two, 0);
+  EXPECT_NEAR(c.volume, 216.0, 1e-9);
+}
+
 TEST(RefinedGrid, BadOptionsAreOptionErrors) {
   RefinementOptions o;
   o.max_levels = 7;
