@@ -79,6 +79,9 @@ add_library(hexforge_core STATIC ${HEXFORGE_CORE_SOURCES})
 target_link_libraries(hexforge_core PUBLIC hexforge_geometry hexforge_common
                       PRIVATE ${HEXFORGE_EXODUS_LIBS})
 target_compile_options(hexforge_core PRIVATE ${HEXFORGE_WARNINGS})
+# Pictures (src/render.*): PNG through stb_image_write, header-only (Debian libstb-dev).
+find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
+target_include_directories(hexforge_core SYSTEM PUBLIC ${STB_INCLUDE_DIR})
 if(HEXFORGE_WITH_EXODUS)
   target_compile_definitions(hexforge_core PRIVATE HEXFORGE_WITH_EXODUS=1)
   target_include_directories(hexforge_core SYSTEM PRIVATE ${EXODUS_INCLUDE})
