@@ -13,12 +13,14 @@
 #include "src/common/input_file.hpp"
 #include "src/common/text.hpp"
 #include "src/mesh_io.hpp"
+#include "src/pipeline/html_report.hpp"
 #include "src/pipeline/options.hpp"
 #include "src/pipeline/pipeline.hpp"
 #include "src/pipeline/regression.hpp"
 #include "src/pipeline/report.hpp"
 #include "src/pipeline/scenario.hpp"
 #include "src/quality.hpp"
+#include "src/render.hpp"
 
 namespace hf::app {
 namespace {
@@ -124,6 +126,16 @@ bool valid_for_analysis(const QualitySummary& q) {
   return q.nonpositive_scaled_jacobian == 0 && q.degenerate == 0;
 }
 
+// The folder of an HTML report: made if missing; a file of that name is an I/O error (before any work).
+void prepare_report_dir(const std::string& dir) {
+  if (dir.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+    throw IoError("cannot write the report to --html " + dir + ": it is not a folder");
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError("cannot create the report folder --html " + dir + ": " + ec.message());
+}
+
 }  // namespace
 
 void Commands::add_to(CLI::App& app) {
@@ -137,6 +149,7 @@ void Commands::add_to(CLI::App& app) {
   mesh_->add_option("--min-scaled-jacobian", min_scaled_jacobian_,
                     "Exit with code 6 if the written mesh has a hex below this scaled Jacobian");
   mesh_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+  mesh_->add_option("--picture", picture_path_, "Also write a PNG picture of the mesh (iso view, scaled Jacobian)");
   for (const OptionSpec& spec : pipeline_option_specs()) {
     mesh_->add_option_function<std::string>(
         "--" + spec.name, [this, name = spec.name](const std::string& v) { option_values_[name] = v; }, spec.help)
@@ -161,6 +174,8 @@ void Commands::add_to(CLI::App& app) {
   run_->add_option("scenario", scenario_, "Scenario folder")->required();
   run_->add_option("--out-dir", out_dir_, "Write the mesh and report here");
   run_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+  run_->add_option("--picture", picture_path_, "Write a PNG picture of the mesh (iso view, scaled Jacobian)");
+  run_->add_option("--html", html_dir_, "Write an HTML report (index.html and its PNGs) into this folder");
 
   regress_ = app.add_subcommand("regress", "Run every scenario and print a table; compare with a baseline");
   regress_->add_option("dir", scenario_dir_, "Folder of scenarios (default: scenarios/)");
@@ -171,6 +186,7 @@ void Commands::add_to(CLI::App& app) {
   regress_->add_option("--quality-margin", quality_margin_, "Allowed drop of min scaled Jacobian vs baseline");
   regress_->add_option("--time-margin", time_margin_, "Allowed relative slowdown vs baseline (0.5 = +50%)");
   regress_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+  regress_->add_option("--html", html_dir_, "Write an HTML report (index.html, a picture and a histogram per scenario) into this folder");
 
   compare_ = app.add_subcommand("compare", "Run one scenario with several smoothing presets and compare them");
   compare_->add_option("scenario", scenario_, "Scenario folder")->required();
@@ -178,6 +194,16 @@ void Commands::add_to(CLI::App& app) {
   compare_->add_option("--json", json_path_, "Write the table as JSON");
   compare_->add_option("--csv", csv_path_, "Write the table as CSV");
   compare_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
+
+  // --- render -------------------------------------------------------------------------------
+  render_ = app.add_subcommand("render", "Draw a hex mesh (.vtu .inp) into a PNG picture, and its quality histogram");
+  render_->add_option("mesh", mesh_path_, "Hex mesh")->required();
+  render_->add_option("-o,--output", output_, "Output picture (PNG)")->required();
+  render_->add_option("--view", view_, "Where the camera looks from: iso, x, -x, y, -y, z, -z (default iso)");
+  render_->add_option("--size", size_, "Picture size in pixels, WIDTHxHEIGHT (default 800x600)");
+  render_->add_option("--color", color_, "Face colour: sj (scaled Jacobian), oddy, layer, patch (default sj)");
+  render_->add_option("--clip", clip_, "Cut through the middle across x, y or z to show the interior (default none)");
+  render_->add_option("--histogram", histogram_path_, "Also write the scaled-Jacobian histogram (PNG)");
 }
 
 int Commands::run() {
@@ -188,6 +214,7 @@ int Commands::run() {
   if (run_->parsed()) return run_scenario_command();
   if (regress_->parsed()) return run_regress();
   if (compare_->parsed()) return run_compare();
+  if (render_->parsed()) return run_render();
   return kUsageError;
 }
 
@@ -208,7 +235,7 @@ int Commands::run_mesh() {
   std::optional<MeshFormat> format;
   if (!format_.empty()) format = parse_mesh_format(format_);
   else format = mesh_format_from_path(output_);  // validates the extension before the long work
-  require_distinct_outputs({{output_, "-o"}, {report_path_, "--report"}});
+  require_distinct_outputs({{output_, "-o"}, {report_path_, "--report"}, {picture_path_, "--picture"}});
 
   ProgressPrinter printer(quiet_);
   SurfaceMesh surface = default_case_ ? shapes::crankshaft_quarter() : load_domain_surface(input_, options.read);
@@ -219,7 +246,9 @@ int Commands::run_mesh() {
   write.format = *format;
   write_mesh(output_, result.mesh, write);
   if (!report_path_.empty()) write_text_file_atomic(report_path_, pipeline_report_json(result, resolve_options(options)));
+  if (!picture_path_.empty()) write_png(picture_path_, render_mesh(result.mesh, {}));
   std::cout << pipeline_summary_table(result) << "written: " << output_ << "\n";
+  if (!picture_path_.empty()) std::cout << "picture: " << picture_path_ << "\n";
   note_refinements(result);
   warn_about_feature_capture(result);
   warn_about_rescue(result);
@@ -267,8 +296,15 @@ int Commands::run_scenario_command() {
   const Scenario scenario = load_scenario(scenario_);
   if (!out_dir_.empty() && std::filesystem::exists(out_dir_) && !std::filesystem::is_directory(out_dir_))
     throw IoError("cannot write to --out-dir " + out_dir_ + ": it is not a folder");
+  require_distinct_outputs({{picture_path_, "--picture"}});
+  prepare_report_dir(html_dir_);
   ProgressPrinter printer(quiet_);
   ScenarioOutcome outcome = run_scenario(scenario, {}, printer.callback());
+  HtmlReportRow row;
+  if (outcome.result) {
+    if (!picture_path_.empty()) write_png(picture_path_, render_mesh(outcome.result->mesh, {}));
+    if (!html_dir_.empty()) row.pictures = write_report_pictures(html_dir_, scenario.name, *outcome.result);
+  }
   if (!out_dir_.empty() && outcome.result) {
     std::filesystem::create_directories(out_dir_);
     MeshWriteOptions write;
@@ -286,6 +322,10 @@ int Commands::run_scenario_command() {
     warn_about_nearly_flat(outcome.result->quality);
   }
   outcome.result.reset();  // the table needs the figures only
+  if (!html_dir_.empty()) {
+    row.outcome = outcome;
+    write_html_report(html_dir_, {row}, "hexforge run " + scenario.name);
+  }
   std::cout << regression_table({outcome});
   for (const auto& f : outcome.failures) std::cout << "  FAIL: " << printable(f) << "\n";
   if (outcome.passed) return kOk;
@@ -298,20 +338,41 @@ int Commands::run_scenario_command() {
 int Commands::run_regress() {
   const std::string dir = scenario_dir_.empty() ? default_scenario_dir() : scenario_dir_;
   require_distinct_outputs({{csv_path_, "--csv"}, {json_path_, "--json"}});
+  prepare_report_dir(html_dir_);
   RegressionOptions ro;
   ro.include_slow = include_slow_;
   ro.quality_margin = quality_margin_;
   ro.time_margin_relative = time_margin_;
   ProgressPrinter printer(quiet_);
-  RegressionRun run = run_regression(dir, ro, printer.callback());
+  std::map<std::string, ReportPictures> pictures;  // scenario name -> its picture files (--html)
+  OutcomeFn draw;
+  if (!html_dir_.empty())
+    draw = [&](const ScenarioOutcome& o) {
+      if (o.result) pictures[o.name] = write_report_pictures(html_dir_, o.name, *o.result);
+    };
+  RegressionRun run = run_regression(dir, ro, printer.callback(), draw);
   std::cout << regression_table(run.outcomes);
   if (!csv_path_.empty()) write_text_file_atomic(csv_path_, regression_csv(run.outcomes));
   if (!json_path_.empty()) write_text_file_atomic(json_path_, regression_json(run.outcomes));
   bool ok = run.all_passed();
+  std::vector<std::string> drops;
   if (!baseline_.empty()) {
-    const auto drops = compare_with_baseline(run.outcomes, baseline_, ro);
+    drops = compare_with_baseline(run.outcomes, baseline_, ro);
     for (const auto& d : drops) std::cout << "REGRESSION: " << d << "\n";
     ok = ok && drops.empty();
+  }
+  if (!html_dir_.empty()) {
+    std::vector<HtmlReportRow> rows;
+    for (const auto& o : run.outcomes) {
+      HtmlReportRow row;
+      row.outcome = o;
+      if (auto it = pictures.find(o.name); it != pictures.end()) row.pictures = it->second;
+      row.baseline_given = !baseline_.empty();
+      row.baseline_drops = drops_of(drops, o.name);
+      rows.push_back(std::move(row));
+    }
+    write_html_report(html_dir_, rows, "hexforge regress " + dir);
+    std::cout << "report: " << html_dir_ << "/index.html\n";
   }
   return ok ? kOk : kBelowQuality;
 }
@@ -332,6 +393,28 @@ int Commands::run_compare() {
   std::cout << comparison_table(rows);
   if (!csv_path_.empty()) write_text_file_atomic(csv_path_, comparison_csv(rows));
   if (!json_path_.empty()) write_text_file_atomic(json_path_, comparison_json(rows));
+  return kOk;
+}
+
+int Commands::run_render() {
+  RenderOptions o;
+  o.view = parse_render_view(view_);  // every option checked before the mesh is read
+  o.color = parse_render_color(color_);
+  o.clip = parse_clip_axis(clip_);
+  const ImageSizePx size = parse_image_size(size_);
+  o.width_px = size.width_px;
+  o.height_px = size.height_px;
+  require_distinct_outputs({{output_, "-o"}, {histogram_path_, "--histogram"}});
+  const HexMesh mesh = read_hex_mesh(mesh_path_);
+  if (mesh.hex_count() == 0) throw InputError(mesh_path_, "the mesh has no hexahedra: nothing to draw");
+  write_png(output_, render_mesh(mesh, o));
+  std::cout << "written: " << output_ << "\n";
+  if (!histogram_path_.empty()) {
+    std::vector<double> sj(mesh.hexes.size());
+    for (int h = 0; h < mesh.hex_count(); ++h) sj[h] = hex_scaled_jacobian(hex_corners(mesh, h));
+    write_png(histogram_path_, render_histogram(summarize_metric(QualityMetric::ScaledJacobian, sj)));
+    std::cout << "histogram: " << histogram_path_ << "\n";
+  }
   return kOk;
 }
 

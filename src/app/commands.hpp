@@ -1,5 +1,5 @@
 #pragma once
-// The subcommands: mesh, check, quality, run, regress, compare. add_to() declares their flags;
+// The subcommands: mesh, check, quality, run, regress, compare, render. add_to() declares their flags;
 // run() executes the one the user chose and returns the exit code.
 #include <CLI/CLI.hpp>
 #include <map>
@@ -20,6 +20,7 @@ class Commands {
   int run_scenario_command();
   int run_regress();
   int run_compare();
+  int run_render();
 
   CLI::App* mesh_ = nullptr;
   CLI::App* check_ = nullptr;
@@ -27,6 +28,7 @@ class Commands {
   CLI::App* run_ = nullptr;
   CLI::App* regress_ = nullptr;
   CLI::App* compare_ = nullptr;
+  CLI::App* render_ = nullptr;
 
   // mesh
   std::string input_, output_, format_, report_path_;
@@ -44,6 +46,9 @@ class Commands {
   std::string scenario_, scenario_dir_, out_dir_, baseline_, csv_path_, solvers_;
   bool include_slow_ = false;
   double quality_margin_ = 0.02, time_margin_ = 0.5;
+  // pictures: render, and --picture / --html on mesh, run, regress
+  std::string picture_path_, html_dir_, histogram_path_;
+  std::string view_ = "iso", size_ = "800x600", color_ = "sj", clip_ = "none";
 };
 
 }  // namespace hf::app

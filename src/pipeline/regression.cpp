@@ -45,7 +45,8 @@ bool RegressionRun::all_passed() const {
   return true;
 }
 
-RegressionRun run_regression(const std::string& dir, const RegressionOptions& options, const ProgressFn& progress) {
+RegressionRun run_regression(const std::string& dir, const RegressionOptions& options, const ProgressFn& progress,
+                             const OutcomeFn& on_outcome) {
   RegressionRun run;
   const auto folders = find_scenarios(dir);
   for (size_t i = 0; i < folders.size(); ++i) {
@@ -64,6 +65,7 @@ RegressionRun run_regression(const std::string& dir, const RegressionOptions& op
       o.error_kind = ScenarioOutcome::ErrorKind::BadInput;
       o.failures = {std::string("failed: ") + e.what()};
     }
+    if (on_outcome) on_outcome(o);
     o.result.reset();  // keep the table, not every mesh
     run.outcomes.push_back(std::move(o));
   }

@@ -1,5 +1,6 @@
 #pragma once
 // Scenario-driven regression runs and solver-comparison studies.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,7 +20,12 @@ struct RegressionRun {
   bool all_passed() const;
 };
 
-RegressionRun run_regression(const std::string& dir, const RegressionOptions& options, const ProgressFn& progress = {});
+// Called with each outcome while its result (the mesh) is still there, before run_regression drops it
+// (pictures for the HTML report); not called for scenarios left out.
+using OutcomeFn = std::function<void(const ScenarioOutcome&)>;
+
+RegressionRun run_regression(const std::string& dir, const RegressionOptions& options, const ProgressFn& progress = {},
+                             const OutcomeFn& on_outcome = {});
 
 // One CSV field: quoted (quotes doubled) when it holds a comma, a quote or a newline.
 std::string csv_escape(const std::string& s);
