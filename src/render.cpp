@@ -534,6 +534,23 @@ RgbImage render_mesh(const HexMesh& mesh, const RenderOptions& o) {
       const auto q = cam.project(mesh.positions[mesh.hexes[h][e[1]]]);
       canvas.line(p[0], p[1], q[0], q[1], thick, kWorstHexColour);
     }
+  // A hex a few pixels across is lost in its outline: a ring marks where it is.
+  const int ring = std::max(6, 4 * layout.ts);
+  for (int h : worst) {
+    double lo_x = 1e300, hi_x = -1e300, lo_y = 1e300, hi_y = -1e300, cx = 0, cy = 0;
+    for (int v : mesh.hexes[h]) {
+      const auto p = cam.project(mesh.positions[v]);
+      lo_x = std::min(lo_x, p[0]), hi_x = std::max(hi_x, p[0]), lo_y = std::min(lo_y, p[1]), hi_y = std::max(hi_y, p[1]);
+      cx += p[0] / 8.0, cy += p[1] / 8.0;
+    }
+    if (std::max(hi_x - lo_x, hi_y - lo_y) >= ring) continue;
+    const int steps = 16 * ring;
+    for (int k = 0; k < steps; ++k) {
+      const double a = 2.0 * 3.141592653589793 * k / steps;
+      canvas.fill_rect(static_cast<int>(std::floor(cx + ring * std::cos(a))) - thick / 2,
+                       static_cast<int>(std::floor(cy + ring * std::sin(a))) - thick / 2, thick, thick, kWorstHexColour);
+    }
+  }
 
   if (o.colour_bar) {
     draw_colour_bar(canvas, layout, o.color);
@@ -548,7 +565,10 @@ RgbImage render_mesh(const HexMesh& mesh, const RenderOptions& o) {
     if (degenerate > 0) caption += "  " + std::to_string(degenerate) + " DEGENERATE";
     if (o.clip != ClipAxis::None) caption += std::string("  CLIP ") + clip_axis_name(o.clip);
     if (!worst.empty()) caption += "  WORST " + std::to_string(worst.size()) + " OUTLINED";
-    canvas.text(layout.left, std::max(1, layout.top - 9 * layout.ts), caption, layout.ts, kInk);
+    // Smaller text when the caption would run past the picture's edge.
+    int cs = layout.ts;
+    while (cs > 1 && layout.left + text_width(caption, cs) > W - 2) --cs;
+    canvas.text(layout.left, std::max(1, layout.top - 2 * layout.ts - 7 * cs), caption, cs, kInk);
   }
   return img;
 }

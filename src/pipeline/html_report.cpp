@@ -97,7 +97,7 @@ std::string regression_html(const std::vector<HtmlReportRow>& rows_in, const std
     << ". Failed rows first. Pictures: iso view coloured by scaled Jacobian (red &le; 0, blue 1), the 10 worst "
        "hexes outlined in magenta; histogram bins as hexcheck's. Click a picture for its full size.</p>\n";
   h << "<table>\n<thead><tr><th>scenario</th><th>picture</th><th>histogram</th><th>hexes</th><th>min SJ</th>"
-       "<th>mean SJ</th><th>Hausdorff / diag</th><th>time s</th><th>result</th><th>notes</th></tr></thead>\n<tbody>\n";
+       "<th>mean SJ</th><th>Hausdorff / diag</th><th>curve dev / diag</th><th>time s</th><th>result</th><th>notes</th></tr></thead>\n<tbody>\n";
   for (const auto* r : rows) {
     const ScenarioOutcome& o = r->outcome;
     const bool fail = html_row_failed(*r);
@@ -118,9 +118,10 @@ std::string regression_html(const std::vector<HtmlReportRow>& rows_in, const std
     const bool figures = !r->pictures.picture.empty() || o.hexes > 0;
     if (figures) {
       h << "<td>" << o.hexes << "</td><td>" << number("%.4f", o.min_scaled_jacobian) << "</td><td>"
-        << number("%.4f", o.mean_scaled_jacobian) << "</td><td>" << number("%.5f", o.hausdorff_relative) << "</td>";
+        << number("%.4f", o.mean_scaled_jacobian) << "</td><td>" << number("%.5f", o.hausdorff_relative) << "</td><td>"
+        << number("%.5f", o.curve_deviation_relative) << "</td>";
     } else {
-      h << "<td>&mdash;</td><td>&mdash;</td><td>&mdash;</td><td>&mdash;</td>";
+      h << "<td>&mdash;</td><td>&mdash;</td><td>&mdash;</td><td>&mdash;</td><td>&mdash;</td>";
     }
     h << "<td>" << number("%.2f", o.seconds) << "</td>";
     std::string result = o.passed ? "pass" : (o.known_gap.empty() ? "FAIL" : "FAIL (known gap)");

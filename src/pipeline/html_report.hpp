@@ -1,8 +1,8 @@
 #pragma once
 // The HTML report of a regression run (or of one scenario): OUTDIR/index.html with a table row per
-// scenario (picture, histogram, hex count, min / mean scaled Jacobian, Hausdorff, time, pass/fail
-// against the expectations and the baseline), failed rows first. Self-contained: the pictures are
-// PNG files next to index.html, referenced by relative path; no script, no network.
+// scenario (picture, histogram, hex count, min / mean scaled Jacobian, Hausdorff, curve deviation,
+// time, pass/fail against the expectations and the baseline), failed rows first. Self-contained: the
+// pictures are PNG files next to index.html, referenced by relative path; no script, no network.
 #include <string>
 #include <vector>
 
