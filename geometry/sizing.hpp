@@ -57,10 +57,8 @@ struct SizingOptions {
   // In (0, 180).
   double curvature_angle_degrees = 25.0;
   // h(x) = min over samples s of (h_s + grading * |x - p_s|): the size grows at most this fast away
-  // from where it is asked. > 0. 1: the 3-refinement grades the mesh by itself (every level ends in a
-  // layer of transition cells of the coarser level); a slower growth (0.35 was tried) refined
-  // whole organic parts at the coarsest level, and the closure the rest.
-  double grading = 1.0;
+  // from where it is asked. > 0. (The pipeline uses 1, see PipelineOptions::sizing.)
+  double grading = 0.35;
   // Most thickness/gap rays cast in all (each cast goes both ways and counts once); the first ray of
   // every triangle is always cast, even beyond this. Bounds the time on big flat faces over thin walls.
   long max_rays = 500'000;

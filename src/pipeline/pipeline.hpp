@@ -93,7 +93,14 @@ struct PipelineOptions {
   // input file turns it on.
   bool adaptive = false;
   RefinementOptions refinement;  // levels below the coarsest cell (3: down to 1/27) and the cell budget
-  SizingOptions sizing;          // coarsest_world / finest_world are set by the pipeline
+  // coarsest_world / finest_world are set by the pipeline. Grading 1: the 3-refinement grades the mesh
+  // by itself (every level ends in a layer of transition cells of the coarser one); 0.35 refined
+  // whole organic parts at the coarsest level.
+  SizingOptions sizing = [] {
+    SizingOptions s;
+    s.grading = 1.0;
+    return s;
+  }();
   // Finest cell, world units; 0: the coarsest / 3^refinement.max_levels.
   double finest_cell_size_world = 0.0;
   // After a topology error or curves without a path, refine there (one level finer each time) and
