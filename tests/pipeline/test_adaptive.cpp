@@ -118,22 +118,22 @@ TEST(Adaptive, BoxWithOneSmallChamferGivesEveryChamferCurveAPath) {
 }
 
 TEST(Adaptive, CylinderRefinementFollowsTheCurvedWallAndKeepsItsRims) {
-  // Radius 1, height 4, coarsest cells 1/2: the curvature (25 degrees a cell) asks 0.44 < 0.5.
+  // Radius 1, height 4, coarsest cells 1/2: the curvature (25 degrees a cell) asks 0.44 < 0.5, so every
+  // cell along the curved wall is refined. (So is the inside: the 3-refinement templates close a
+  // refined region that is not convex to its box; see README, Adaptive resolution.)
   const SurfaceMesh cyl = shapes::cylinder(Vec3(0, 0, 0), Vec3(0, 0, 4), 1.0, 48);
   const PipelineResult r = run_pipeline(cyl, adaptive_options(8));
   expect_valid_structure(r);
   EXPECT_EQ(r.features.curves.size(), 2u);
   const PrimitiveCells p = primitive_cells(r);
   const double coarsest = r.grid.cell_size_world;
-  int fine = 0;
+  int near_wall = 0;
   for (size_t h = 0; h < p.size.size(); ++h)
-    if (p.size[h] < coarsest * 0.99) {
-      ++fine;
-      const double radial = std::hypot(p.centre[h].x(), p.centre[h].y());
-      // Refined cells hug the curved wall (and the rims), not the axis.
-      EXPECT_GT(radial, 1.0 - 2.5 * coarsest) << p.centre[h].transpose();
+    if (std::hypot(p.centre[h].x(), p.centre[h].y()) > 1.0 - 0.5 * coarsest) {
+      ++near_wall;
+      EXPECT_LT(p.size[h], coarsest * 0.99) << p.centre[h].transpose();
     }
-  EXPECT_GT(fine, 0);
+  EXPECT_GT(near_wall, 0);
 }
 
 TEST(Adaptive, AnAdaptiveRunIsDeterministic) {
