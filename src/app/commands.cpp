@@ -3,7 +3,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "geometry/shapes.hpp"
@@ -193,6 +195,7 @@ void Commands::add_to(CLI::App& app) {
   compare_->add_option("--solvers", solvers_, "Comma-separated smoothing presets (default: all)");
   compare_->add_option("--json", json_path_, "Write the table as JSON");
   compare_->add_option("--csv", csv_path_, "Write the table as CSV");
+  compare_->add_option("--html", html_dir_, "Write an HTML report (index.html, a picture and a histogram per preset) into this folder");
   compare_->add_flag("-q,--quiet", quiet_, "No progress lines on stderr");
 
   // --- render -------------------------------------------------------------------------------
@@ -388,11 +391,31 @@ int Commands::run_compare() {
       if (!p.empty()) presets.push_back(p);
   }
   for (const auto& p : presets) smoothing_preset(p);  // validate all names before the long work
+  prepare_report_dir(html_dir_);
   ProgressPrinter printer(quiet_);
-  const auto rows = compare_solvers(scenario, presets, printer.callback());
+  std::map<std::string, ReportPictures> pictures;  // preset -> its picture files (--html)
+  std::function<void(const std::string&, const ScenarioOutcome&)> draw;
+  if (!html_dir_.empty())
+    draw = [&](const std::string& preset, const ScenarioOutcome& o) {
+      pictures[preset] = write_report_pictures(html_dir_, scenario.name + "_" + preset, *o.result);
+    };
+  const auto rows = compare_solvers(scenario, presets, printer.callback(), draw);
   std::cout << comparison_table(rows);
   if (!csv_path_.empty()) write_text_file_atomic(csv_path_, comparison_csv(rows));
   if (!json_path_.empty()) write_text_file_atomic(json_path_, comparison_json(rows));
+  if (!html_dir_.empty()) {
+    // One row per preset, named by it (the same scenario throughout).
+    std::vector<HtmlReportRow> html_rows;
+    for (const auto& r : rows) {
+      HtmlReportRow row;
+      row.outcome = r.outcome;
+      row.outcome.name = scenario.name + " / " + r.preset;
+      if (auto it = pictures.find(r.preset); it != pictures.end()) row.pictures = it->second;
+      html_rows.push_back(std::move(row));
+    }
+    write_html_report(html_dir_, html_rows, "hexforge compare " + scenario.name);
+    std::cout << "report: " << html_dir_ << "/index.html\n";
+  }
   return kOk;
 }
 

@@ -144,7 +144,9 @@ std::vector<std::string> compare_with_baseline(const std::vector<ScenarioOutcome
 }
 
 std::vector<SolverComparisonRow> compare_solvers(const Scenario& scenario, const std::vector<std::string>& presets,
-                                                 const ProgressFn& progress) {
+                                                 const ProgressFn& progress,
+                                                 const std::function<void(const std::string& preset,
+                                                                          const ScenarioOutcome&)>& draw) {
   std::vector<SolverComparisonRow> rows;
   for (size_t i = 0; i < presets.size(); ++i) {
     report_progress(progress, "compare", double(i) / presets.size(), presets[i]);
@@ -152,6 +154,7 @@ std::vector<SolverComparisonRow> compare_solvers(const Scenario& scenario, const
     row.preset = presets[i];
     row.outcome = run_scenario(scenario, {{"preset", presets[i]}}, {});
     if (row.outcome.result) {
+      if (draw) draw(row.preset, row.outcome);
       row.max_violation_relative = row.outcome.result->smoothing_report.max_violation_relative;
       for (const auto& step : row.outcome.result->smoothing_report.steps) row.iterations += step.iterations;
       row.outcome.result.reset();

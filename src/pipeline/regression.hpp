@@ -46,8 +46,12 @@ struct SolverComparisonRow {
   int iterations = 0;
 };
 
+// `draw`, when set, sees each preset's outcome while its mesh still exists (the result is dropped
+// after it: a comparison keeps only the numbers).
 std::vector<SolverComparisonRow> compare_solvers(const Scenario& scenario, const std::vector<std::string>& presets,
-                                                 const ProgressFn& progress = {});
+                                                 const ProgressFn& progress = {},
+                                                 const std::function<void(const std::string& preset,
+                                                                          const ScenarioOutcome&)>& draw = {});
 std::string comparison_table(const std::vector<SolverComparisonRow>& rows);
 std::string comparison_csv(const std::vector<SolverComparisonRow>& rows);
 std::string comparison_json(const std::vector<SolverComparisonRow>& rows);

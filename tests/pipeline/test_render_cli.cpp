@@ -183,6 +183,21 @@ TEST(HtmlReport, RegressWritesAPageWhoseImagesAllExist) {
   EXPECT_EQ(html.find("http"), std::string::npos);  // nothing from the network
 }
 
+TEST(HtmlReport, CompareWritesARowAndPicturesPerPreset) {
+  ScratchDir dir;
+  const std::string report = dir.file("cmp");
+  const auto r = run_hexforge("compare " + quoted(std::string(HEXFORGE_SOURCE_DIR) + "/scenarios/box") +
+                                  " --solvers default,laplacian -q --html " + quoted(report),
+                              dir.file("out.txt"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string html = test::read_text(report + "/index.html");
+  EXPECT_TRUE(tags_balanced(html));
+  EXPECT_EQ(img_sources(html), (std::vector<std::string>{"box_default.png", "box_default_histogram.png",
+                                                         "box_laplacian.png", "box_laplacian_histogram.png"}));
+  for (const auto& src : img_sources(html)) EXPECT_TRUE(load_png(report + "/" + src).ok) << src;
+  EXPECT_NE(html.find("box / laplacian"), std::string::npos);
+}
+
 TEST(HtmlReport, RunWritesPictureAndReport) {
   ScratchDir dir;
   const auto r = run_hexforge("run " + quoted(std::string(HEXFORGE_SOURCE_DIR) + "/scenarios/box") + " -q --picture " +
