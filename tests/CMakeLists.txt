@@ -42,3 +42,9 @@ foreach(f ${scenario_files})
            COMMAND hexforge run ${dir} --quiet --out-dir ${CMAKE_BINARY_DIR}/scenario-out/${sname})
   set_tests_properties(scenario.${sname} PROPERTIES LABELS "${label}" TIMEOUT 600)
 endforeach()
+
+# The HTML report opened in a real headless browser (Debian's chromium): every image loads, the page
+# is not blank. Labelled browser and slow (the default run and CI need no browser); `ctest -L browser`.
+add_test(NAME browser.regress_report
+         COMMAND bash -c "set -e; d=$(mktemp -d); mkdir -p $d/s; cp -r ${PROJECT_SOURCE_DIR}/scenarios/box ${PROJECT_SOURCE_DIR}/scenarios/l_block ${PROJECT_SOURCE_DIR}/scenarios/bad_empty $d/s/; $<TARGET_FILE:hexforge> regress $d/s -q --html $d/report > /dev/null; bash ${PROJECT_SOURCE_DIR}/scripts/check_report_in_browser.sh $d/report; rm -rf $d")
+set_tests_properties(browser.regress_report PROPERTIES LABELS "browser;slow" TIMEOUT 300)
