@@ -10,7 +10,7 @@ build_packages=(cmake make g++ ccache libceres-dev libeigen3-dev libcgal-dev lib
                 libboost-iostreams-dev libgtest-dev libcli11-dev nlohmann-json3-dev libexodusii-dev
                 libnetcdf-dev libstb-dev)
 # Independent readers the interoperability tests open our files with.
-test_packages=(python3 python3-vtk9 python3-numpy python3-scipy gmsh)
+test_packages=(python3 python3-vtk9 python3-numpy python3-scipy gmsh chromium)
 
 install_missing() {
   local missing=()

@@ -44,7 +44,7 @@ foreach(f ${scenario_files})
 endforeach()
 
 # The HTML report opened in a real headless browser (Debian's chromium): every image loads, the page
-# is not blank. Labelled browser and slow (the default run and CI need no browser); `ctest -L browser`.
+# is not blank (scripts/hexforge.sh test installs chromium). Label browser.
 add_test(NAME browser.regress_report
          COMMAND bash -c "set -e; d=$(mktemp -d); mkdir -p $d/s; cp -r ${PROJECT_SOURCE_DIR}/scenarios/box ${PROJECT_SOURCE_DIR}/scenarios/l_block ${PROJECT_SOURCE_DIR}/scenarios/bad_empty $d/s/; $<TARGET_FILE:hexforge> regress $d/s -q --html $d/report > /dev/null; bash ${PROJECT_SOURCE_DIR}/scripts/check_report_in_browser.sh $d/report; rm -rf $d")
-set_tests_properties(browser.regress_report PROPERTIES LABELS "browser;slow" TIMEOUT 300)
+set_tests_properties(browser.regress_report PROPERTIES LABELS "browser" TIMEOUT 300)
