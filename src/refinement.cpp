@@ -17,7 +17,7 @@ using Point = std::array<int, 3>;       // integer sixths of a cell, or lattice 
 using TemplateHex = std::array<Point, 8>;
 using Template = std::vector<TemplateHex>;
 
-// Corner c of a cell sits at (c & 1, c >> 1 & 1 xor c & 1 ... ) in src/hex_mesh.hpp's order.
+// The unit-cube position of each corner, in src/hex_mesh.hpp's order.
 constexpr std::array<Point, 8> kCorner = {{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
                                             {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}}};
 constexpr int kSix = 6;

@@ -283,6 +283,35 @@ std::unique_ptr<Domain> make_domain(const SurfaceMesh& surface, const FeatureGra
   return make_surface_domain(surface, features, d);
 }
 
+// Where the characteristic nodes missed a feature, a third of the size asked so far: along every
+// curve without a path, and over every patch left without a region of its own.
+std::vector<RefinePlace> unresolved_feature_places(const PathReport& report, const FeatureGraph& features,
+                                                   const SurfaceMesh& surface, const SizingField& sizing) {
+  std::vector<RefinePlace> places;
+  auto add = [&](const Vec3& p) { places.push_back({p, sizing.size_at(p) / 3.0}); };
+  for (const UnresolvedCurve& u : report.unresolved) {
+    if (u.curve < 0 || u.curve >= static_cast<int>(features.curves.size())) continue;
+    const std::vector<int>& vs = features.curves[u.curve].vertices;
+    const size_t step = std::max<size_t>(1, vs.size() / 256);
+    for (size_t i = 0; i < vs.size(); i += step) add(surface.vertices[vs[i]]);
+    add(surface.vertices[vs.back()]);
+  }
+  std::vector<char> patch_failed(features.patch_count, 0);
+  bool any = false;
+  for (const PathFailure& f : report.failures)
+    if (!leaves_curve_unresolved(f.kind) && f.patch >= 0 && f.patch < features.patch_count) {
+      patch_failed[f.patch] = 1;
+      any = true;
+    }
+  if (any)
+    for (size_t t = 0; t < surface.triangles.size(); ++t)
+      if (patch_failed[features.patch_of_triangle[t]]) {
+        const Triangle& tr = surface.triangles[t];
+        add((surface.vertices[tr[0]] + surface.vertices[tr[1]] + surface.vertices[tr[2]]) / 3.0);
+      }
+  return places;
+}
+
 // Stages 2 and 3 on an adaptive grid: sizing field, refined grid, primitive mesh, characteristic
 // nodes; where the topology or a curve is lost, a finer size is asked there and the grid refined
 // again (adaptive_retries times), then the TopologyError.
@@ -345,28 +374,8 @@ void adaptive_primitive_mesh(const SurfaceMesh& surface, PipelineResult& r, cons
       clock.lap("characteristic nodes");
       if (!o.allow_unresolved_features)
         if (std::optional<TopologyError> e = unresolved_features_error(nodes.report, r.features, surface)) {
-          // Ask a third of the size asked so far along every curve without a path.
-          for (const UnresolvedCurve& u : nodes.report.unresolved) {
-            if (u.curve < 0 || u.curve >= static_cast<int>(r.features.curves.size())) continue;
-            const std::vector<int>& vs = r.features.curves[u.curve].vertices;
-            const size_t step = std::max<size_t>(1, vs.size() / 256);
-            for (size_t i = 0; i < vs.size(); i += step) {
-              const Vec3& p = surface.vertices[vs[i]];
-              places.push_back({p, sizing.size_at(p) / 3.0});
-            }
-            const Vec3& last = surface.vertices[vs.back()];
-            places.push_back({last, sizing.size_at(last) / 3.0});
-          }
-          for (const PathFailure& f : nodes.report.failures)
-            if (!leaves_curve_unresolved(f.kind) && f.patch >= 0) {
-              // A patch without a region of its own: finer over the whole patch.
-              for (size_t t = 0; t < surface.triangles.size(); ++t)
-                if (r.features.patch_of_triangle[t] == f.patch) {
-                  const Vec3 p = (surface.vertices[surface.triangles[t][0]] + surface.vertices[surface.triangles[t][1]] +
-                                  surface.vertices[surface.triangles[t][2]]) / 3.0;
-                  places.push_back({p, sizing.size_at(p) / 3.0});
-                }
-            }
+          const std::vector<RefinePlace> more = unresolved_feature_places(nodes.report, r.features, surface, sizing);
+          places.insert(places.end(), more.begin(), more.end());
           throw *e;
         }
       break;
