@@ -134,6 +134,9 @@ struct SmoothingOptions {
   // penalty; a round is kept only if the smallest SJ rises and the constraints hold. 0: off.
   int worst_hex_rounds = 4;
   double worst_hex_threshold = 0.4;  // hexes below this scaled Jacobian are targeted; in (0, 1]
+  // ... and so is every hex within this margin of the round's worst, where the worst is already
+  // above the threshold (remesh_upset_billet: four interior hexes at 0.41, untargeted at 0.4). >= 0.
+  double worst_hex_margin = 0.1;
   int worst_hex_rings = 1;           // hex rings of free nodes around them; >= 0
   int worst_hex_power = 8;           // p, even, >= 2
   double worst_hex_weight = 1.0;     // mu, > 0: against the penalty blocks

@@ -18,6 +18,8 @@
 namespace hf::smoothing_detail {
 namespace {
 
+constexpr int kTangleFreeRings = 1;  // hex rings around an inverted hex freed at the start
+
 void check_input(const HexMesh& mesh, const Domain& domain) {
   const int n = mesh.node_count();
   if (!mesh.constraints.empty() && static_cast<int>(mesh.constraints.size()) != n)
@@ -139,11 +141,23 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
       frontier.swap(next);
     }
     for (int v = 0; v < n; ++v) s.is_free[v] = depth[v] >= 0;
-    // An inverted hex deep inside must be able to move: free its nodes.
-    for (const Hex& h : mesh.hexes) {
-      if (!hex_inverted(mesh, h)) continue;
-      for (int v : h) s.is_free[v] = 1;
+    // An inverted hex must be able to move, and the kept nodes behind it must not pin the tangle:
+    // free the nodes of the hexes within kTangleFreeRings rings of it. A pass smoothed beside
+    // others frees no more later (tri_plate_holes: six slabs kept 5-83 hexes inverted after their
+    // capped steps, with the primitive nodes one layer behind the envelope held).
+    std::vector<std::uint8_t> near(n, 0);
+    for (const Hex& h : mesh.hexes)
+      if (hex_inverted(mesh, h))
+        for (int v : h) near[v] = 1;
+    for (int ring = 0; ring < kTangleFreeRings; ++ring) {
+      std::vector<std::uint8_t> next = near;
+      for (const Hex& h : mesh.hexes)
+        if (std::any_of(h.begin(), h.end(), [&](int v) { return near[v] != 0; }))
+          for (int v : h) next[v] = 1;
+      near.swap(next);
     }
+    for (int v = 0; v < n; ++v) s.is_free[v] = s.is_free[v] || near[v];
+    s.tangle_rings = kTangleFreeRings;
   }
   for (int v : s.constrained_nodes) s.is_free[v] = 1;
   if (!keep_fixed.empty()) {
@@ -281,18 +295,21 @@ void run_tasks(int count, int threads, const std::function<void(int, int)>& task
 
 int free_around_inverted(const HexMesh& mesh, Setup& s) {
   if (s.confined) return 0;
-  std::vector<std::uint8_t> near(mesh.node_count(), 0);  // nodes of inverted hexes
+  std::vector<std::uint8_t> near(mesh.node_count(), 0);  // nodes of inverted hexes, then rings around
   for (const Hex& h : mesh.hexes)
     if (hex_inverted(mesh, h))
       for (int v : h) near[v] = 1;
-  int added = 0;
-  for (const Hex& h : mesh.hexes) {
-    bool touches = false;
-    for (int v : h) touches = touches || near[v];
-    if (!touches) continue;
-    for (int v : h)
-      if (!s.is_free[v]) s.is_free[v] = 1, ++added;
+  ++s.tangle_rings;
+  for (int ring = 0; ring < s.tangle_rings; ++ring) {
+    std::vector<std::uint8_t> next = near;
+    for (const Hex& h : mesh.hexes)
+      if (std::any_of(h.begin(), h.end(), [&](int v) { return near[v] != 0; }))
+        for (int v : h) next[v] = 1;
+    near.swap(next);
   }
+  int added = 0;
+  for (int v = 0; v < mesh.node_count(); ++v)
+    if (near[v] && !s.is_free[v]) s.is_free[v] = 1, ++added;
   if (added) collect_free(mesh, s);
   return added;
 }

@@ -49,6 +49,26 @@ class Penalty final : public ceres::SizedCostFunction<3, 3> {
   double offset_[3];
 };
 
+// r = w (x - x0) / L: each free node held weakly where the round found it. The smooth maximum sees
+// only the worst frames, so without it the nodes that do not shape them drift as the solver's path
+// happens to take them (l_block at 10 cells in mm and in m: nodes 3 % of the diagonal apart).
+class Anchor final : public ceres::SizedCostFunction<3, 3> {
+ public:
+  Anchor(const Vec3& start, double w) : start_(start), w_(w) {}
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    for (int k = 0; k < 3; ++k) r[k] = w_ * (p[0][k] - start_[k]);
+    if (jacobians && jacobians[0])
+      for (int k = 0; k < 9; ++k) jacobians[0][k] = k % 4 == 0 ? w_ : 0.0;
+    return true;
+  }
+
+ private:
+  Vec3 start_;
+  double w_;
+};
+
+constexpr double kAnchorWeight = 1e-2;  // against mu = 1 on the smooth maximum
+
 double max_violation(const HexMesh& mesh, const Domain& domain, const Setup& s) {
   double worst = 0.0;
   for (int v : s.constrained_nodes)
@@ -60,13 +80,20 @@ double max_violation(const HexMesh& mesh, const Domain& domain, const Setup& s) 
 // the threshold, except `retired` ones (empty: nothing to do).
 std::vector<int> region_nodes(const HexMesh& mesh, const Setup& full, const SmoothingOptions& o,
                               const std::vector<std::uint8_t>& retired) {
-  std::vector<std::uint8_t> near(mesh.node_count(), 0);
+  std::vector<double> sj(mesh.hex_count(), std::numeric_limits<double>::infinity());
+  double worst = std::numeric_limits<double>::infinity();
   for (int h = 0; h < mesh.hex_count(); ++h) {
     bool free_hex = false;
-    for (int v : mesh.hexes[h]) free_hex = free_hex || full.is_free[v];
-    if (free_hex && hex_scaled_jacobian(hex_corners(mesh, h)) < o.worst_hex_threshold)
-      for (int v : mesh.hexes[h]) near[v] = 1;
+    for (int v : mesh.hexes[h]) free_hex = free_hex || (full.is_free[v] && !retired[v]);
+    if (!free_hex) continue;
+    sj[h] = hex_scaled_jacobian(hex_corners(mesh, h));
+    worst = std::min(worst, sj[h]);
   }
+  const double threshold = worst < o.worst_hex_threshold ? o.worst_hex_threshold : worst + o.worst_hex_margin;
+  std::vector<std::uint8_t> near(mesh.node_count(), 0);
+  for (int h = 0; h < mesh.hex_count(); ++h)
+    if (sj[h] < threshold)
+      for (int v : mesh.hexes[h]) near[v] = 1;
   for (int r = 0; r < o.worst_hex_rings; ++r) {
     std::vector<std::uint8_t> next = near;
     for (const Hex& h : mesh.hexes) {
@@ -83,6 +110,20 @@ std::vector<int> region_nodes(const HexMesh& mesh, const Setup& full, const Smoo
   return nodes;
 }
 
+double max_edge_ratio_in(const HexMesh& mesh, const Setup& s) {
+  double worst = 0.0;
+  for (int h : s.hexes) worst = std::max(worst, hex_edge_ratio(hex_corners(mesh, h)));
+  return worst;
+}
+
+// How much a round whose worst hex is already above the threshold (targeted by the margin) may
+// raise its region's largest edge ratio: the smooth maximum of 1/SJ alone stretches fair hexes
+// (cavity_box, worst 0.41: edge ratio 3.7 -> 7.6). Below the threshold the worst hex comes first
+// (the same guard there: crank 0.31 -> 0.15, t_slot_block 0.39 -> 0.20).
+// Up to kFairEdgeRatio it may grow freely (a transition hex of the 3-refinement templates has about 3
+// as built; the distorted block of the tests went 1.7 -> 2.0 with its worst hex 0.37 -> 0.93).
+constexpr double kEdgeRatioGrowth = 1.05, kFairEdgeRatio = 3.0;
+
 // The shortest an edge may become in the phase, relative to its length at the start (the Oddy
 // phase's result, whose edges are sane: crank, shortest 0.19 of the mean).
 constexpr double kEdgeFloor = 0.5;
@@ -94,6 +135,7 @@ bool worst_hex_round(HexMesh& mesh, const Domain& domain, const Setup& s, const 
   after = before;
   if (!(before > 0.0) || !std::isfinite(before)) return false;  // inverted or empty: not this phase's job
   const double violation_before = max_violation(mesh, domain, s);
+  const double ratio_before = max_edge_ratio_in(mesh, s);
   double tau = before;
   const int half_p = o.worst_hex_power / 2;
   const double sqrt_mu = std::sqrt(o.worst_hex_weight);
@@ -133,6 +175,12 @@ bool worst_hex_round(HexMesh& mesh, const Domain& domain, const Setup& s, const 
     floors.push_back(std::make_unique<EdgeFloorCost>(kEdgeFloor * (phase_start[a] - phase_start[b]).norm(), sqrt_mu));
     problem.AddResidualBlock(floors.back().get(), nullptr, block(a), block(b));
   }
+  std::vector<std::unique_ptr<Anchor>> anchors;
+  anchors.reserve(s.free_nodes.size());
+  for (int v : s.free_nodes) {
+    anchors.push_back(std::make_unique<Anchor>(mesh.positions[v], std::sqrt(kAnchorWeight) / s.edge_length));
+    problem.AddResidualBlock(anchors.back().get(), nullptr, block(v));
+  }
   std::vector<double*> blocks;
   problem.GetParameterBlocks(&blocks);
   for (double* b : blocks) {
@@ -164,7 +212,8 @@ bool worst_hex_round(HexMesh& mesh, const Domain& domain, const Setup& s, const 
   bool inverted = false;
   for (int h : s.hexes) inverted = inverted || hex_inverted(mesh, mesh.hexes[h]);
   const bool keep = !inverted && after > before &&
-                    violation_after <= std::max(o.tolerance_relative, violation_before);
+                    violation_after <= std::max(o.tolerance_relative, violation_before) &&
+                    (before < o.worst_hex_threshold || max_edge_ratio_in(mesh, s) <= std::max(kEdgeRatioGrowth * ratio_before, kFairEdgeRatio));
   if (!keep) {
     for (size_t k = 0; k < saved.size(); ++k) mesh.positions[s.free_nodes[k]] = saved[k];
     after = before;

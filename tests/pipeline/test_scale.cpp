@@ -102,7 +102,12 @@ TEST(Scale, StartingMeshIsTheSameAtAnyScaleAndPlace) {
 // positions within 3.1e-4 of the diagonal. The worst-hex phase (solvers/worst_hex.cpp, in the
 // default preset) depends on the worst frames only, so the nodes of its region are weakly
 // determined and the rounding moves them up to 5.8e-3 of the diagonal (about 0.1 cell here,
-// measured) while the quality figures stay within the tolerances below.
+// measured) while the quality figures stay within the tolerances below. Session 12: with the nodes
+// one hex ring around the starting tangle freed (solvers/smoothing_setup.cpp) the Oddy phase ends
+// less determined (without the worst-hex phase: per hex SJ 0.09-0.11, smallest 1.4e-2), and the
+// worst-hex phase, its free nodes now weakly anchored, brings that to per hex SJ 1.5e-2-4.6e-2,
+// smallest SJ within 1.0e-3, positions within 3.2e-3-1.5e-2 of the diagonal (l_block's worst
+// hexes lie at the tangle); hence 2e-2 for positions.
 TEST(Scale, SmoothedMeshIsTheSameAtAnyScaleAndPlace) {
   const SurfaceMesh part = shapes::generate_shape("l_block");
   const PipelineResult ref = mesh_of(part, 10, false);
@@ -111,7 +116,7 @@ TEST(Scale, SmoothedMeshIsTheSameAtAnyScaleAndPlace) {
   for (const Transform& t : exact)
     expect_same_mesh_up_to(ref, mesh_of(scaled(part, t.scale, t.shift), 10, false), t, 1e-12, 1e-12, 1e-12);
   for (const Transform& t : kTransforms)
-    expect_same_mesh_up_to(ref, mesh_of(scaled(part, t.scale, t.shift), 10, false), t, 0.05, 2e-3, 1e-2);
+    expect_same_mesh_up_to(ref, mesh_of(scaled(part, t.scale, t.shift), 10, false), t, 0.05, 2e-3, 2e-2);
 }
 
 // The reproduction of the issue: a 1 mm cube given in metres, at the default 24 cells, and a unit

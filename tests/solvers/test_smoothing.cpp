@@ -198,12 +198,13 @@ TEST(Smoothing, OnlyNodesNearTheBoundaryMove) {
   EXPECT_EQ(kept, 27);
 }
 
-TEST(SmoothingSetup, KeptNodesAroundATangleAreFreedLayerByLayer) {
-  HexMesh m = test::smoothing_block(4, 4, 4);
-  const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
-  m.positions[node_at(m, {2, 2, 2})] = Vec3(2.6, 2.6, 2.6);
-  // Reference: which hexes are inverted, their nodes, and the nodes of every hex touching those.
-  std::vector<int> bad_nodes(m.node_count(), 0), ring(m.node_count(), 0);
+TEST(SmoothingSetup, KeptNodesAroundATangleAreFreedOneRingAtTheStartThenLayerByLayer) {
+  HexMesh m = test::smoothing_block(8, 8, 8);
+  const test::SmoothingBoxDomain box({0, 0, 0}, {8, 8, 8});
+  m.positions[node_at(m, {4, 4, 4})] = Vec3(4.6, 4.6, 4.6);
+  // Reference: which hexes are inverted, their nodes, and the nodes of every hex touching those,
+  // ring after ring.
+  std::vector<int> bad_nodes(m.node_count(), 0);
   int bad = 0;
   for (int h = 0; h < m.hex_count(); ++h) {
     HexMesh one;
@@ -214,21 +215,26 @@ TEST(SmoothingSetup, KeptNodesAroundATangleAreFreedLayerByLayer) {
     for (int v : m.hexes[h]) bad_nodes[v] = 1;
   }
   ASSERT_GT(bad, 0);
-  for (const Hex& h : m.hexes) {
-    bool touches = false;
-    for (int v : h) touches = touches || bad_nodes[v];
-    if (touches)
-      for (int v : h) ring[v] = 1;
-  }
+  auto grown = [&](const std::vector<int>& in) {
+    std::vector<int> out = in;
+    for (const Hex& h : m.hexes) {
+      bool touches = false;
+      for (int v : h) touches = touches || in[v];
+      if (touches)
+        for (int v : h) out[v] = 1;
+    }
+    return out;
+  };
+  const std::vector<int> ring = grown(bad_nodes), ring2 = grown(ring);
   SmoothingOptions o;
   o.free_layers = 0;
   smoothing_detail::Setup s = smoothing_detail::make_setup(m, box, o);
   int expected_before = 0, expected_after = 0;
   for (int v = 0; v < m.node_count(); ++v) {
     const bool boundary = m.constraints[v].role != NodeRole::Interior;
-    expected_before += boundary || bad_nodes[v];
-    expected_after += boundary || bad_nodes[v] || ring[v];
-    EXPECT_EQ(s.is_free[v] != 0, boundary || bad_nodes[v]) << "node " << v;
+    expected_before += boundary || ring[v];
+    expected_after += boundary || ring2[v];
+    EXPECT_EQ(s.is_free[v] != 0, boundary || ring[v]) << "node " << v;
   }
   EXPECT_EQ(static_cast<int>(s.free_nodes.size()), expected_before);
   const int added = smoothing_detail::free_around_inverted(m, s);
@@ -423,7 +429,8 @@ TEST(Smoothing, SnappingNeverCostsMuchQuality) {
 
 TEST(Smoothing, KeptNodesStayWhereTheyAre) {
   // Two displaced interior nodes of a 4x3x3 block: the one that is kept fixed stays displaced,
-  // the free one goes back to its cube position.
+  // the free one goes back to its cube position (the Oddy optimum: the worst-hex phase, whose margin
+  // targets the hexes at the kept node, moves it 0.06 to lift them).
   HexMesh m = test::smoothing_block(4, 3, 3);
   const test::SmoothingBoxDomain box({0, 0, 0}, {4, 3, 3});
   const int kept = node_at(m, {1, 1, 1}), free_node = node_at(m, {3, 2, 2});
@@ -434,10 +441,16 @@ TEST(Smoothing, KeptNodesStayWhereTheyAre) {
   m.positions[free_node] += Vec3(-0.2, 0.2, 0.1);
   std::vector<std::uint8_t> keep_fixed(m.node_count(), 0);
   keep_fixed[kept] = 1;
-  const SmoothingReport r = smooth_mesh(m, box, SmoothingOptions{}, {}, keep_fixed);
+  const HexMesh start = m;
+  SmoothingOptions oddy_only;
+  oddy_only.worst_hex_rounds = 0;
+  const SmoothingReport r = smooth_mesh(m, box, oddy_only, {}, keep_fixed);
   EXPECT_TRUE(r.converged) << r.reason;
   EXPECT_EQ(m.positions[kept], kept_at);
   EXPECT_LT((m.positions[free_node] - Vec3(3, 2, 2)).norm(), 0.05);
+  HexMesh with_phase = start;
+  EXPECT_TRUE(smooth_mesh(with_phase, box, SmoothingOptions{}, {}, keep_fixed).converged);
+  EXPECT_EQ(with_phase.positions[kept], kept_at);
   EXPECT_THROW(smooth_mesh(m, box, SmoothingOptions{}, {}, std::vector<std::uint8_t>(3, 0)), InvariantError);
 }
 

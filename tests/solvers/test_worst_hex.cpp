@@ -259,6 +259,54 @@ TEST(WorstHexPhase, RaisesADistortedBlockAndKeepsItsBoundary) {
   EXPECT_LE(max_violation(m, box), o.tolerance_relative);  // L = 1 here
 }
 
+TEST(WorstHexPhase, AWorstHexAboveTheThresholdIsTargetedWithinTheMarginWithoutStretchingHexes) {
+  // The distorted block of the test above, with the threshold under its worst hex: no hex is below
+  // it, so without a margin the phase does nothing; with one it lifts the worst hex, and may not
+  // raise the largest edge ratio above 3 or by more than 5 % doing so.
+  auto distorted = [] {
+    HexMesh m = test::smoothing_block(4, 4, 4);
+    const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
+    test::jitter_nodes(m, 0.12);
+    for (int v = 0; v < m.node_count(); ++v)
+      if ((m.positions[v] - Vec3(1, 1, 1)).norm() < 0.3) m.positions[v] += Vec3(-0.3, -0.25, -0.2);
+    for (int v = 0; v < m.node_count(); ++v)
+      m.positions[v] = constraint_target(box, m.positions[v], m.constraints[v]);
+    return m;
+  };
+  auto max_edge_ratio = [](const HexMesh& m) {
+    double worst = 0.0;
+    for (int h = 0; h < m.hex_count(); ++h) worst = std::max(worst, hex_edge_ratio(hex_corners(m, h)));
+    return worst;
+  };
+  const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
+  const HexMesh start = distorted();
+  const double sj0 = min_sj(start), ratio0 = max_edge_ratio(start);
+  ASSERT_GT(sj0, 0.15);
+  SmoothingOptions o;
+  o.free_layers = -1;
+  o.worst_hex_rounds = 4;
+  o.worst_hex_threshold = sj0 - 0.1;
+  auto run = [&](double margin) {
+    HexMesh m = distorted();
+    o.worst_hex_margin = margin;
+    SmoothingReport report;
+    report.steps.emplace_back();
+    smoothing_detail::worst_hex_phase(m, box, o, {}, o.penalty_xi0, report);
+    EXPECT_EQ(report.inverted_hexes, 0);
+    return std::make_pair(m, report.worst_hex_rounds);
+  };
+  const auto [none, rounds_none] = run(0.0);
+  EXPECT_EQ(rounds_none, 0);
+  EXPECT_EQ(none.positions, start.positions);
+  const auto [lifted, rounds] = run(0.1);
+  EXPECT_GT(rounds, 0);
+  EXPECT_GT(min_sj(lifted), sj0 + 0.02) << "before " << sj0;
+  EXPECT_LE(max_edge_ratio(lifted), std::max(1.05 * ratio0, 3.0) + 1e-12);
+  EXPECT_LE(max_violation(lifted, box), o.tolerance_relative);
+  std::printf("margin: min SJ %.4f -> %.4f, edge ratio %.3f -> %.3f\n", sj0, min_sj(lifted), ratio0,
+              max_edge_ratio(lifted));
+}
+
 TEST(WorstHexEdgeFloor, IsZeroAboveTheFloorAndItsDerivativesMatchCentralDifferences) {
   const EdgeFloorCost cost(0.5, 2.0);
   const Vec3 a(0.1, 0.2, 0.3);
