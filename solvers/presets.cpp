@@ -164,6 +164,7 @@ void validate(const SmoothingOptions& o) {
   require(o.untangle_grow_layers >= 0, "untangle_grow_layers", "must be >= 0");
   require(o.worst_hex_rounds >= 0, "worst_hex_rounds", "must be >= 0 (0: off)");
   require(o.worst_hex_threshold > 0.0 && o.worst_hex_threshold <= 1.0, "worst_hex_threshold", "must be in (0, 1]");
+  require(o.tangle_free_rings >= 0 && o.tangle_free_rings <= 8, "tangle_free_rings", "must be in [0, 8]");
   require(o.worst_hex_margin >= 0.0 && std::isfinite(o.worst_hex_margin), "worst_hex_margin", "must be finite and >= 0");
   require(o.worst_hex_rings >= 0, "worst_hex_rings", "must be >= 0");
   require(o.worst_hex_power >= 2 && o.worst_hex_power % 2 == 0 && o.worst_hex_power <= 64, "worst_hex_power",

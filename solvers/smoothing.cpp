@@ -709,7 +709,9 @@ SmoothingReport smooth_mesh_in_frame(HexMesh& mesh, const Domain& domain, const 
     throw InvariantError("smoothing: keep_fixed has " + std::to_string(keep_fixed.size()) + " entries for " +
                          std::to_string(mesh.positions.size()) + " nodes");
   if (options.method == SmoothingMethod::Global && options.max_corners_per_problem > 0 && !mesh.hexes.empty()) {
-    Setup full = make_setup(mesh, domain, options, keep_fixed);
+    SmoothingOptions in_parts = options;  // counted, and split, without the ring around tangles
+    in_parts.tangle_free_rings = 0;
+    Setup full = make_setup(mesh, domain, in_parts, keep_fixed);
     const long corners = static_cast<long>(full.corners.size());
     // An even number of slabs where there are several: they run side by side in pairs (100k crank
     // on 2 cores: 3 slabs 31-35 s, 4 slabs 23-26 s); the count must not follow the thread count, or
@@ -717,7 +719,7 @@ SmoothingReport smooth_mesh_in_frame(HexMesh& mesh, const Domain& domain, const 
     long parts = (corners + options.max_corners_per_problem - 1) / options.max_corners_per_problem;
     if (parts > 1) parts += parts % 2;
     SmoothingReport r = parts > 1 ? smooth_in_parts(mesh, domain, options, progress, keep_fixed, full, static_cast<int>(parts))
-                                  : smooth_one_problem(mesh, domain, options, progress, std::move(full));
+                                  : smooth_one_problem(mesh, domain, options, progress, make_setup(mesh, domain, options, keep_fixed));
     worst_hex_after(mesh, domain, options, keep_fixed, r);
     return r;
   }

@@ -75,6 +75,11 @@ struct SmoothingOptions {
   // rest keep their positions (deep primitive cells are already cubes). Negative: every node.
   // Nodes of inverted hexes are always optimised.
   int free_layers = 1;
+  // Hex rings around every inverted hex whose nodes the Oddy phase frees too (the local untangling
+  // holds them), where the problem is solved as one; a problem smoothed in parts (see
+  // max_corners_per_problem) gets none: there they cost time and gained nothing (avax_Bunny 157 ->
+  // 230 s at min SJ 0.170 -> 0.169; cgal_part 239 s -> over 330 s). >= 0.
+  int tangle_free_rings = 1;
   // xi of the first penalty step of the metric phase (dimensionless: distances are / L), and its
   // growth after each step. The penalty pulls a node to its closest target point, so a stiff one
   // still lets nodes slide along their patch or curve: it need not start soft once the mesh is

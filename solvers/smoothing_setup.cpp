@@ -18,7 +18,6 @@
 namespace hf::smoothing_detail {
 namespace {
 
-constexpr int kTangleFreeRings = 1;  // hex rings around an inverted hex freed at the start
 
 void check_input(const HexMesh& mesh, const Domain& domain) {
   const int n = mesh.node_count();
@@ -142,14 +141,18 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
     }
     for (int v = 0; v < n; ++v) s.is_free[v] = depth[v] >= 0;
     // An inverted hex must be able to move, and the kept nodes behind it must not pin the tangle:
-    // free the nodes of the hexes within kTangleFreeRings rings of it. A pass smoothed beside
+    // free the nodes of the hexes within options.tangle_free_rings rings of it. A pass smoothed beside
     // others frees no more later (tri_plate_holes: six slabs kept 5-83 hexes inverted after their
-    // capped steps, with the primitive nodes one layer behind the envelope held).
+    // capped steps, with the primitive nodes one layer behind the envelope held). The default
+    // crank: min SJ 0.269 -> 0.354 with the worst-hex phase. Not where the problem is smoothed in
+    // parts (smooth_mesh_in_frame, options.tangle_free_rings): avax_Bunny's untangling then became
+    // a 66,934-node problem instead of 49,748 and untangled worse per round (1,541 -> 518 inverted
+    // against -> 273); held in the local untangling only, the run still took 230 s instead of 157 s.
     std::vector<std::uint8_t> near(n, 0);
     for (const Hex& h : mesh.hexes)
       if (hex_inverted(mesh, h))
         for (int v : h) near[v] = 1;
-    for (int ring = 0; ring < kTangleFreeRings; ++ring) {
+    for (int ring = 0; ring < options.tangle_free_rings; ++ring) {
       std::vector<std::uint8_t> next = near;
       for (const Hex& h : mesh.hexes)
         if (std::any_of(h.begin(), h.end(), [&](int v) { return near[v] != 0; }))
@@ -157,7 +160,7 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
       near.swap(next);
     }
     for (int v = 0; v < n; ++v) s.is_free[v] = s.is_free[v] || near[v];
-    s.tangle_rings = kTangleFreeRings;
+    s.tangle_rings = options.tangle_free_rings;
   }
   for (int v : s.constrained_nodes) s.is_free[v] = 1;
   if (!keep_fixed.empty()) {

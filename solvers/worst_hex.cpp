@@ -76,6 +76,8 @@ double max_violation(const HexMesh& mesh, const Domain& domain, const Setup& s) 
   return worst / s.edge_length;
 }
 
+constexpr int kMarginHexes = 256;  // at most this many hexes targeted within the margin
+
 // The region of one round: the full problem's free nodes within the rings around the hexes below
 // the threshold, except `retired` ones (empty: nothing to do).
 std::vector<int> region_nodes(const HexMesh& mesh, const Setup& full, const SmoothingOptions& o,
@@ -89,11 +91,25 @@ std::vector<int> region_nodes(const HexMesh& mesh, const Setup& full, const Smoo
     sj[h] = hex_scaled_jacobian(hex_corners(mesh, h));
     worst = std::min(worst, sj[h]);
   }
-  const double threshold = worst < o.worst_hex_threshold ? o.worst_hex_threshold : worst + o.worst_hex_margin;
   std::vector<std::uint8_t> near(mesh.node_count(), 0);
-  for (int h = 0; h < mesh.hex_count(); ++h)
-    if (sj[h] < threshold)
+  if (worst < o.worst_hex_threshold) {
+    for (int h = 0; h < mesh.hex_count(); ++h)
+      if (sj[h] < o.worst_hex_threshold)
+        for (int v : mesh.hexes[h]) near[v] = 1;
+  } else {
+    // Within the margin: the kMarginHexes worst only, by SJ then id (jack_ink, worst 0.51: the
+    // whole margin was 41,488 free nodes, 17.5 s for +0.016).
+    std::vector<int> within;
+    for (int h = 0; h < mesh.hex_count(); ++h)
+      if (sj[h] < worst + o.worst_hex_margin) within.push_back(h);
+    auto by_sj = [&](int a, int b) { return sj[a] < sj[b] || (sj[a] == sj[b] && a < b); };
+    if (within.size() > static_cast<size_t>(kMarginHexes)) {
+      std::nth_element(within.begin(), within.begin() + kMarginHexes, within.end(), by_sj);
+      within.resize(kMarginHexes);
+    }
+    for (int h : within)
       for (int v : mesh.hexes[h]) near[v] = 1;
+  }
   for (int r = 0; r < o.worst_hex_rings; ++r) {
     std::vector<std::uint8_t> next = near;
     for (const Hex& h : mesh.hexes) {
@@ -119,7 +135,8 @@ double max_edge_ratio_in(const HexMesh& mesh, const Setup& s) {
 // How much a round whose worst hex is already above the threshold (targeted by the margin) may
 // raise its region's largest edge ratio: the smooth maximum of 1/SJ alone stretches fair hexes
 // (cavity_box, worst 0.41: edge ratio 3.7 -> 7.6). Below the threshold the worst hex comes first
-// (the same guard there: crank 0.31 -> 0.15, t_slot_block 0.39 -> 0.20).
+// (the same guard there: crank 0.31 -> 0.15, t_slot_block 0.39 -> 0.20; with 1.5x instead of
+// 1.05x there: crank 0.17, 9 scenarios below their bounds: its gains come with stretching).
 // Up to kFairEdgeRatio it may grow freely (a transition hex of the 3-refinement templates has about 3
 // as built; the distorted block of the tests went 1.7 -> 2.0 with its worst hex 0.37 -> 0.93).
 constexpr double kEdgeRatioGrowth = 1.05, kFairEdgeRatio = 3.0;
@@ -213,7 +230,8 @@ bool worst_hex_round(HexMesh& mesh, const Domain& domain, const Setup& s, const 
   for (int h : s.hexes) inverted = inverted || hex_inverted(mesh, mesh.hexes[h]);
   const bool keep = !inverted && after > before &&
                     violation_after <= std::max(o.tolerance_relative, violation_before) &&
-                    (before < o.worst_hex_threshold || max_edge_ratio_in(mesh, s) <= std::max(kEdgeRatioGrowth * ratio_before, kFairEdgeRatio));
+                    (before < o.worst_hex_threshold ||
+                     max_edge_ratio_in(mesh, s) <= std::max(kEdgeRatioGrowth * ratio_before, kFairEdgeRatio));
   if (!keep) {
     for (size_t k = 0; k < saved.size(); ++k) mesh.positions[s.free_nodes[k]] = saved[k];
     after = before;

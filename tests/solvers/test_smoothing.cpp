@@ -525,6 +525,7 @@ TEST(Smoothing, APartitionedProblemEndsValidOnTheBoxAndUsesSmallerProblems) {
   const auto box = test::pillowed_block_domain(4);
   SmoothingOptions o;
   o.max_corners_per_problem = 0;
+  o.tangle_free_rings = 0;  // what a problem smoothed in parts frees: the same free nodes then
   const SmoothingReport one = smooth_mesh(whole, box, o);
   ASSERT_TRUE(one.converged) << one.reason;
   const long corners = one.residual_blocks - one.constrained_nodes;
@@ -542,6 +543,30 @@ TEST(Smoothing, APartitionedProblemEndsValidOnTheBoxAndUsesSmallerProblems) {
     if (parted.constraints[v].role == NodeRole::Junction) {
       EXPECT_LT((parted.positions[v] - box.junction_position(parted.constraints[v].id)).norm(), 1e-9) << "node " << v;
     }
+}
+
+TEST(Smoothing, TheRingAroundATangleIsFreedInOneProblemNotInParts) {
+  // The pillowed block's flat pillow is tangled: as one problem the Oddy phase also frees the
+  // nodes one hex ring around it, smoothed in parts it does not (slower there for nothing:
+  // avax_Bunny, cgal_part).
+  const auto box = test::pillowed_block_domain(4);
+  SmoothingOptions o;
+  o.max_corners_per_problem = 0;
+  o.tangle_free_rings = 0;
+  HexMesh a = test::pillowed_block(4);
+  const SmoothingReport no_ring = smooth_mesh(a, box, o);
+  o.tangle_free_rings = 1;
+  HexMesh b = test::pillowed_block(4);
+  const SmoothingReport ring = smooth_mesh(b, box, o);
+  ASSERT_GT(ring.initial_inverted_hexes, 0);
+  EXPECT_GT(ring.free_nodes, no_ring.free_nodes);
+  o.max_corners_per_problem = (no_ring.residual_blocks - no_ring.constrained_nodes) / 3 + 1;
+  HexMesh c = test::pillowed_block(4);
+  const SmoothingReport parts = smooth_mesh(c, box, o);
+  EXPECT_NE(parts.reason.find("4 parts"), std::string::npos) << parts.reason;
+  EXPECT_EQ(parts.free_nodes, no_ring.free_nodes);
+  EXPECT_EQ(inverted_hexes(b), 0);
+  EXPECT_EQ(inverted_hexes(c), 0);
 }
 
 TEST(Smoothing, APartitionedProblemIsTheSameOnOneAndTwoThreads) {
