@@ -28,8 +28,8 @@ struct Setup {
   // sized by L, is as large as the whole determinant of a cell three levels finer (which then
   // cannot be told inverted from not: tri_plate_holes' finest cells stayed tangled for minutes).
   std::vector<std::int8_t> corner_level, hex_level;
-  // Hex rings around the inverted hexes freed so far (make_setup frees one; free_around_inverted
-  // one more each call).
+  // Hex rings around the inverted hexes make_setup freed (SmoothingOptions::tangle_free_rings; 0 in
+  // a problem smoothed in parts); free_around_inverted frees one ring more.
   int tangle_rings = 0;
   int residuals_per_corner = 5;
   // A pass solved beside others (smoothing in parts): measure() and the search for tangles look
@@ -65,8 +65,8 @@ std::vector<std::vector<int>> free_components(const HexMesh& mesh, const HexInci
 // (by task index) is rethrown after all have finished.
 int worker_count(int count, int threads);
 void run_tasks(int count, int threads, const std::function<void(int task, int worker)>& task);
-// Frees the nodes within one more hex ring of the inverted hexes (hex_inverted()) than before
-// (Setup::tangle_rings); returns how many nodes were added (0 for a confined setup).
+// Frees the nodes within Setup::tangle_rings + 1 hex rings of the hexes inverted now (hex_inverted());
+// returns how many nodes were added (0 for a confined setup).
 int free_around_inverted(const HexMesh& mesh, Setup& setup);
 
 // Corner determinant det(A) in world units cubed.

@@ -302,8 +302,9 @@ int free_around_inverted(const HexMesh& mesh, Setup& s) {
   for (const Hex& h : mesh.hexes)
     if (hex_inverted(mesh, h))
       for (int v : h) near[v] = 1;
-  ++s.tangle_rings;
-  for (int ring = 0; ring < s.tangle_rings; ++ring) {
+  // Not one more ring per call: in parts (no ring at the start) that took sort_flywheel's finishing
+  // places from max violation 0.045 L to 2.5 L (Hausdorff 0.06 % -> 1.5 %).
+  for (int ring = 0; ring <= s.tangle_rings; ++ring) {
     std::vector<std::uint8_t> next = near;
     for (const Hex& h : mesh.hexes)
       if (std::any_of(h.begin(), h.end(), [&](int v) { return near[v] != 0; }))
