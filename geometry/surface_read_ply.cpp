@@ -1,12 +1,14 @@
 // PLY: ascii, binary_little_endian, binary_big_endian. Reads x/y/z of "vertex" (any numeric type)
 // and the "vertex_indices" / "vertex_index" list of "face" (any integer count and index type);
 // every other element and property is skipped by its declared type.
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
 #include <string>
 
 #include "geometry/surface_io_detail.hpp"
+#include "src/common/text.hpp"
 
 namespace hf::detail {
 
@@ -244,9 +246,12 @@ SurfaceMesh parse_ply(std::string_view b, const std::string& name, PolygonLog& p
       fail(name, "face with " + std::to_string(poly.size()) + " vertices (need 3)", "face " + std::to_string(f));
     add_polygon(poly.data(), poly.size(), s.triangles, polygons);
   };
+  // Range first: converting a double outside long long's range (or NaN) is undefined behaviour
+  // (fuzz_surface: a list length of 8.9e94).
+  auto number = [](double v) { return std::abs(v) < 1e15 ? std::to_string(static_cast<long long>(v)) : fmt(v); };
   auto take_index = [&](double v, long long f) {
-    if (v < 0 || v > std::numeric_limits<int>::max())
-      fail(name, "vertex index " + std::to_string(static_cast<long long>(v)) + " out of range", "face " + std::to_string(f));
+    if (!(v >= 0 && v <= std::numeric_limits<int>::max()))
+      fail(name, "vertex index " + number(v) + " out of range", "face " + std::to_string(f));
     long long id = static_cast<long long>(v);
     if (id > max_index) {
       max_index = id;
@@ -287,7 +292,7 @@ SurfaceMesh parse_ply(std::string_view b, const std::string& name, PolygonLog& p
           const Property& pr = e.props[pi];
           if (pr.list) {
             double c = next_value(what, r);
-            if (c < 0 || c != static_cast<long long>(c) || c > 1e9)
+            if (!(c >= 0 && c <= 1e9) || c != std::floor(c))
               fail(name, "bad list length in " + std::string(what) + " " + std::to_string(r),
                    at_line(line_base + sc.line_no()));
             const bool keep = is_face && static_cast<int>(pi) == w.indices;
@@ -295,7 +300,7 @@ SurfaceMesh parse_ply(std::string_view b, const std::string& name, PolygonLog& p
             for (long long k = 0; k < static_cast<long long>(c); ++k) {
               double v = next_value(what, r);
               if (keep) {
-                if (v != static_cast<long long>(v))
+                if (!std::isfinite(v) || v != std::floor(v))
                   fail(name, "non-integer vertex index", at_line(line_base + sc.line_no()));
                 take_index(v, r);
               }
@@ -339,7 +344,8 @@ SurfaceMesh parse_ply(std::string_view b, const std::string& name, PolygonLog& p
           const Property& pr = e.props[pi];
           if (pr.list) {
             double c = body.scalar(pr.count_type, what, r);
-            if (c < 0) fail(name, "negative list length", at_byte(body.pos()));
+            if (!(c >= 0 && c <= 1e9) || c != std::floor(c))
+              fail(name, "bad list length " + number(c), at_byte(body.pos()));
             const long long n = static_cast<long long>(c);
             if (is_face && static_cast<int>(pi) == w.indices) {
               poly.clear();

@@ -364,6 +364,25 @@ TEST(PlyReader, ErrorsNameThePlace) {
                   "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
                   SurfaceFormat::ply, "i.ply");
   }, {"vertex index 3 out of range", "face 0"});
+  // Numbers beyond any integer type (fuzz_surface: a list length of 8.9e94 was converted to long
+  // long before its range was checked: undefined behaviour), in a skipped element and in a face.
+  const std::string three_vertices =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  expect_input_error([&] {
+    parse_surface(three_vertices + "element hace 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n" +
+                      "1 0 8" + std::string(90, '8') + "1 2\n",
+                  SurfaceFormat::ply, "u.ply");
+  }, {"u.ply", "bad list length", "line 13"});
+  expect_input_error([&] {
+    parse_surface(three_vertices + "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n" +
+                      "3 0 1 1e300\n",
+                  SurfaceFormat::ply, "u.ply");
+  }, {"u.ply", "vertex index 1e+300 out of range", "face 0"});
+  expect_input_error([&] {
+    parse_surface(three_vertices + "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n" +
+                      "3 0 1 nan\n",
+                  SurfaceFormat::ply, "u.ply");
+  }, {"u.ply"});
   expect_input_error([] { parse_surface("ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n", SurfaceFormat::ply, "h.ply"); },
                      {"unknown PLY property type 'quad'", "line 4"});
   expect_input_error([] { parse_surface("ply\nformat xdr 1.0\nend_header\n", SurfaceFormat::ply, "h.ply"); }, {"unknown PLY format"});

@@ -47,6 +47,18 @@ double max_violation(const HexMesh& m, const Domain& d) {
   return worst;
 }
 
+// A 4^3 block on the box [0, 4]^3 with its nodes jittered, then the nodes near (1, 1, 1) pushed
+// towards the corner; boundary nodes exactly on their targets (jitter_nodes keeps them on the box).
+HexMesh distorted_block() {
+  HexMesh m = test::smoothing_block(4, 4, 4);
+  const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
+  test::jitter_nodes(m, 0.12);
+  for (int v = 0; v < m.node_count(); ++v)
+    if ((m.positions[v] - Vec3(1, 1, 1)).norm() < 0.3) m.positions[v] += Vec3(-0.3, -0.25, -0.2);
+  for (int v = 0; v < m.node_count(); ++v) m.positions[v] = constraint_target(box, m.positions[v], m.constraints[v]);
+  return m;
+}
+
 }  // namespace
 
 TEST(WorstHexResidual, IsVerdictsScaledJacobianOfEachFrame) {
@@ -233,14 +245,8 @@ TEST(WorstHexPhase, RaisesADistortedBlockAndKeepsItsBoundary) {
   // A block on the box with its nodes jittered, then one interior node pushed towards a corner:
   // the phase alone (on the mesh as it is, every node free) lifts the worst hex and moves no
   // boundary node off its face, edge or corner.
-  HexMesh m = test::smoothing_block(4, 4, 4);
+  HexMesh m = distorted_block();
   const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
-  test::jitter_nodes(m, 0.12);
-  for (int v = 0; v < m.node_count(); ++v)
-    if ((m.positions[v] - Vec3(1, 1, 1)).norm() < 0.3) m.positions[v] += Vec3(-0.3, -0.25, -0.2);
-  // Boundary nodes exactly on their targets before (jitter_nodes keeps them on the box).
-  for (int v = 0; v < m.node_count(); ++v)
-    m.positions[v] = constraint_target(box, m.positions[v], m.constraints[v]);
   const double sj0 = min_sj(m);
   ASSERT_GT(sj0, 0.0);
   std::printf("distorted block: min SJ %.4f before\n", sj0);
@@ -263,23 +269,13 @@ TEST(WorstHexPhase, AWorstHexAboveTheThresholdIsTargetedWithinTheMarginWithoutSt
   // The distorted block of the test above, with the threshold under its worst hex: no hex is below
   // it, so without a margin the phase does nothing; with one it lifts the worst hex, and may not
   // raise the largest edge ratio above 3 or by more than 5 % doing so.
-  auto distorted = [] {
-    HexMesh m = test::smoothing_block(4, 4, 4);
-    const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
-    test::jitter_nodes(m, 0.12);
-    for (int v = 0; v < m.node_count(); ++v)
-      if ((m.positions[v] - Vec3(1, 1, 1)).norm() < 0.3) m.positions[v] += Vec3(-0.3, -0.25, -0.2);
-    for (int v = 0; v < m.node_count(); ++v)
-      m.positions[v] = constraint_target(box, m.positions[v], m.constraints[v]);
-    return m;
-  };
   auto max_edge_ratio = [](const HexMesh& m) {
     double worst = 0.0;
     for (int h = 0; h < m.hex_count(); ++h) worst = std::max(worst, hex_edge_ratio(hex_corners(m, h)));
     return worst;
   };
   const test::SmoothingBoxDomain box({0, 0, 0}, {4, 4, 4});
-  const HexMesh start = distorted();
+  const HexMesh start = distorted_block();
   const double sj0 = min_sj(start), ratio0 = max_edge_ratio(start);
   ASSERT_GT(sj0, 0.15);
   SmoothingOptions o;
@@ -287,7 +283,7 @@ TEST(WorstHexPhase, AWorstHexAboveTheThresholdIsTargetedWithinTheMarginWithoutSt
   o.worst_hex_rounds = 4;
   o.worst_hex_threshold = sj0 - 0.1;
   auto run = [&](double margin) {
-    HexMesh m = distorted();
+    HexMesh m = distorted_block();
     o.worst_hex_margin = margin;
     SmoothingReport report;
     report.steps.emplace_back();
