@@ -75,10 +75,10 @@ struct SmoothingOptions {
   // rest keep their positions (deep primitive cells are already cubes). Negative: every node.
   // Nodes of inverted hexes are always optimised.
   int free_layers = 1;
-  // Hex rings around every inverted hex whose nodes the Oddy phase frees too (the local untangling
-  // holds them), where the problem is solved as one; a problem smoothed in parts (see
-  // max_corners_per_problem) gets none: there they cost time and gained nothing (avax_Bunny 157 ->
-  // 230 s at min SJ 0.170 -> 0.169; cgal_part 239 s -> over 330 s). >= 0.
+  // Hex rings around every inverted hex whose nodes are free from the start too (held nodes right
+  // behind a tangle pinned it: crank 0.269 -> 0.354), where the problem is solved as one; a problem
+  // smoothed in parts (see max_corners_per_problem) gets none: there they cost time for nothing
+  // (avax_Bunny 157 s -> over 400 s, cgal_part 239 s -> over 330 s). In [0, 8].
   int tangle_free_rings = 1;
   // xi of the first penalty step of the metric phase (dimensionless: distances are / L), and its
   // growth after each step. The penalty pulls a node to its closest target point, so a stiff one
@@ -139,8 +139,8 @@ struct SmoothingOptions {
   // penalty; a round is kept only if the smallest SJ rises and the constraints hold. 0: off.
   int worst_hex_rounds = 4;
   double worst_hex_threshold = 0.4;  // hexes below this scaled Jacobian are targeted; in (0, 1]
-  // ... and so is every hex within this margin of the round's worst, where the worst is already
-  // above the threshold (remesh_upset_billet: four interior hexes at 0.41, untargeted at 0.4). >= 0.
+  // ... and, where the round's worst is already above the threshold, the 256 worst hexes within this
+  // margin of it (remesh_upset_billet: four interior hexes at 0.41, untargeted at 0.4). >= 0.
   double worst_hex_margin = 0.1;
   int worst_hex_rings = 1;           // hex rings of free nodes around them; >= 0
   int worst_hex_power = 8;           // p, even, >= 2

@@ -18,7 +18,6 @@
 namespace hf::smoothing_detail {
 namespace {
 
-
 void check_input(const HexMesh& mesh, const Domain& domain) {
   const int n = mesh.node_count();
   if (!mesh.constraints.empty() && static_cast<int>(mesh.constraints.size()) != n)

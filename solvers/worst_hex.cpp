@@ -1,8 +1,10 @@
 // The worst-hex phase (after the Oddy phase): a Ceres problem over the nodes of the hexes below
-// options.worst_hex_threshold and `worst_hex_rings` rings around them, minimising
+// options.worst_hex_threshold (where none is: the worst within worst_hex_margin of the worst) and
+// `worst_hex_rings` rings around them, minimising
 //   mu sum_frames (tau / sj)^p (worst_hex_residual.hpp: a smooth maximum of 1/SJ over the 9 frames
 //   of every hex with a free node) + xi sum_k |(X_k - Y_k(X_k)) - (X0_k - Y_k(X0_k))|^2 / L^2 (the
-//   penalty blocks of the Oddy phase at its last xi, holding each node's offset from its target),
+//   penalty blocks of the Oddy phase at its last xi, holding each node's offset from its target)
+//   + 1e-2 sum_free |X - X_round_start|^2 / L^2 (weak anchors, see Anchor) + the edge floors,
 // so boundary nodes keep sliding on their patch / curve / junction and the worst hex rises. A round
 // is kept only if it raises the region's smallest scaled Jacobian, inverts nothing and leaves every
 // constrained node of the region within the constraint tolerance; otherwise the mesh goes back.
