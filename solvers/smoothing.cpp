@@ -40,20 +40,6 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
   return buf;
 }
 
-// Marks every node of a hex that has a marked node, `rings` times.
-void grow_by_hex_rings(const HexMesh& mesh, std::vector<std::uint8_t>& marked, int rings) {
-  for (int r = 0; r < rings; ++r) {
-    std::vector<std::uint8_t> next = marked;
-    for (const Hex& h : mesh.hexes) {
-      bool touches = false;
-      for (int v : h) touches = touches || marked[v];
-      if (touches)
-        for (int v : h) next[v] = 1;
-    }
-    marked.swap(next);
-  }
-}
-
 // The nodes within `layers` hex layers of an inverted hex that `full` frees, and the constrained
 // ones among them: a small problem for untangling a few scattered tangles.
 Setup local_untangle_setup(const HexMesh& mesh, const Setup& full, int layers) {
@@ -718,8 +704,9 @@ SmoothingReport smooth_mesh_in_frame(HexMesh& mesh, const Domain& domain, const 
     // the mesh would.
     long parts = (corners + options.max_corners_per_problem - 1) / options.max_corners_per_problem;
     if (parts > 1) parts += parts % 2;
+    if (parts <= 1) add_tangle_rings(mesh, full, options.tangle_free_rings, keep_fixed);
     SmoothingReport r = parts > 1 ? smooth_in_parts(mesh, domain, options, progress, keep_fixed, full, static_cast<int>(parts))
-                                  : smooth_one_problem(mesh, domain, options, progress, make_setup(mesh, domain, options, keep_fixed));
+                                  : smooth_one_problem(mesh, domain, options, progress, std::move(full));
     worst_hex_after(mesh, domain, options, keep_fixed, r);
     return r;
   }

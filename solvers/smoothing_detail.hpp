@@ -65,6 +65,13 @@ std::vector<std::vector<int>> free_components(const HexMesh& mesh, const HexInci
 // (by task index) is rethrown after all have finished.
 int worker_count(int count, int threads);
 void run_tasks(int count, int threads, const std::function<void(int task, int worker)>& task);
+// Marks every node of a hex that has a marked node, `rings` times.
+void grow_by_hex_rings(const HexMesh& mesh, std::vector<std::uint8_t>& marked, int rings);
+// Frees the nodes within `rings` hex rings of the hexes inverted now (hex_inverted(); 0: their own
+// nodes), except keep_fixed ones (empty: none), and sets Setup::tangle_rings = rings (make_setup
+// with options.tangle_free_rings; smoothing a whole mesh as one problem after counting its corners
+// without them); returns how many nodes were added.
+int add_tangle_rings(const HexMesh& mesh, Setup& setup, int rings, const std::vector<std::uint8_t>& keep_fixed);
 // Frees the nodes within Setup::tangle_rings + 1 hex rings of the hexes inverted now (hex_inverted());
 // returns how many nodes were added (0 for a confined setup).
 int free_around_inverted(const HexMesh& mesh, Setup& setup);

@@ -139,27 +139,6 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
       frontier.swap(next);
     }
     for (int v = 0; v < n; ++v) s.is_free[v] = depth[v] >= 0;
-    // An inverted hex must be able to move, and the kept nodes behind it must not pin the tangle:
-    // free the nodes of the hexes within options.tangle_free_rings rings of it. A pass smoothed beside
-    // others frees no more later (tri_plate_holes: six slabs kept 5-83 hexes inverted after their
-    // capped steps, with the primitive nodes one layer behind the envelope held). The default
-    // crank: min SJ 0.269 -> 0.354 with the worst-hex phase. Not where the problem is smoothed in
-    // parts (smooth_mesh_in_frame, options.tangle_free_rings): avax_Bunny's untangling then became
-    // a 66,934-node problem instead of 49,748 and untangled worse per round (1,541 -> 518 inverted
-    // against -> 273); held in the local untangling only, the run still took 230 s instead of 157 s.
-    std::vector<std::uint8_t> near(n, 0);
-    for (const Hex& h : mesh.hexes)
-      if (hex_inverted(mesh, h))
-        for (int v : h) near[v] = 1;
-    for (int ring = 0; ring < options.tangle_free_rings; ++ring) {
-      std::vector<std::uint8_t> next = near;
-      for (const Hex& h : mesh.hexes)
-        if (std::any_of(h.begin(), h.end(), [&](int v) { return near[v] != 0; }))
-          for (int v : h) next[v] = 1;
-      near.swap(next);
-    }
-    for (int v = 0; v < n; ++v) s.is_free[v] = s.is_free[v] || near[v];
-    s.tangle_rings = options.tangle_free_rings;
   }
   for (int v : s.constrained_nodes) s.is_free[v] = 1;
   if (!keep_fixed.empty()) {
@@ -170,6 +149,15 @@ Setup make_setup(const HexMesh& mesh, const Domain& domain, const SmoothingOptio
                               s.constrained_nodes.end());
   }
   collect_free(mesh, s);
+  // An inverted hex must be able to move, and the kept nodes behind it must not pin the tangle:
+  // free the nodes of the hexes within options.tangle_free_rings rings of it. A pass smoothed beside
+  // others frees no more later (tri_plate_holes: six slabs kept 5-83 hexes inverted after their
+  // capped steps, with the primitive nodes one layer behind the envelope held). The default
+  // crank: min SJ 0.269 -> 0.354 with the worst-hex phase. Not where the problem is smoothed in
+  // parts (smooth_mesh_in_frame, options.tangle_free_rings): avax_Bunny's untangling then became
+  // a 66,934-node problem instead of 49,748 and untangled worse per round (1,541 -> 518 inverted
+  // against -> 273); held in the local untangling only, the run still took 230 s instead of 157 s.
+  add_tangle_rings(mesh, s, options.tangle_free_rings, keep_fixed);
   return s;
 }
 
@@ -295,26 +283,43 @@ void run_tasks(int count, int threads, const std::function<void(int, int)>& task
     if (e) std::rethrow_exception(e);
 }
 
-int free_around_inverted(const HexMesh& mesh, Setup& s) {
-  if (s.confined) return 0;
-  std::vector<std::uint8_t> near(mesh.node_count(), 0);  // nodes of inverted hexes, then rings around
+void grow_by_hex_rings(const HexMesh& mesh, std::vector<std::uint8_t>& marked, int rings) {
+  for (int r = 0; r < rings; ++r) {
+    std::vector<std::uint8_t> next = marked;
+    for (const Hex& h : mesh.hexes)
+      if (std::any_of(h.begin(), h.end(), [&](int v) { return marked[v] != 0; }))
+        for (int v : h) next[v] = 1;
+    marked.swap(next);
+  }
+}
+
+namespace {
+
+int free_rings_around_inverted(const HexMesh& mesh, Setup& s, int rings, const std::vector<std::uint8_t>& keep_fixed) {
+  std::vector<std::uint8_t> near(mesh.node_count(), 0);
   for (const Hex& h : mesh.hexes)
     if (hex_inverted(mesh, h))
       for (int v : h) near[v] = 1;
-  // Not one more ring per call: in parts (no ring at the start) that took sort_flywheel's finishing
-  // places from max violation 0.045 L to 2.5 L (Hausdorff 0.06 % -> 1.5 %).
-  for (int ring = 0; ring <= s.tangle_rings; ++ring) {
-    std::vector<std::uint8_t> next = near;
-    for (const Hex& h : mesh.hexes)
-      if (std::any_of(h.begin(), h.end(), [&](int v) { return near[v] != 0; }))
-        for (int v : h) next[v] = 1;
-    near.swap(next);
-  }
+  grow_by_hex_rings(mesh, near, rings);
   int added = 0;
   for (int v = 0; v < mesh.node_count(); ++v)
-    if (near[v] && !s.is_free[v]) s.is_free[v] = 1, ++added;
+    if (near[v] && !s.is_free[v] && (keep_fixed.empty() || !keep_fixed[v])) s.is_free[v] = 1, ++added;
   if (added) collect_free(mesh, s);
   return added;
+}
+
+}  // namespace
+
+int add_tangle_rings(const HexMesh& mesh, Setup& s, int rings, const std::vector<std::uint8_t>& keep_fixed) {
+  s.tangle_rings = rings;
+  return free_rings_around_inverted(mesh, s, rings, keep_fixed);
+}
+
+int free_around_inverted(const HexMesh& mesh, Setup& s) {
+  if (s.confined) return 0;
+  // Not one more ring per call: in parts (no ring at the start) that took sort_flywheel's finishing
+  // places from max violation 0.045 L to 2.5 L (Hausdorff 0.06 % -> 1.5 %).
+  return free_rings_around_inverted(mesh, s, s.tangle_rings + 1, {});
 }
 
 double min_scaled_jacobian_in(const HexMesh& mesh, const Setup& setup) {

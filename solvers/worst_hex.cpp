@@ -112,16 +112,7 @@ std::vector<int> region_nodes(const HexMesh& mesh, const Setup& full, const Smoo
     for (int h : within)
       for (int v : mesh.hexes[h]) near[v] = 1;
   }
-  for (int r = 0; r < o.worst_hex_rings; ++r) {
-    std::vector<std::uint8_t> next = near;
-    for (const Hex& h : mesh.hexes) {
-      bool touches = false;
-      for (int v : h) touches = touches || near[v];
-      if (touches)
-        for (int v : h) next[v] = 1;
-    }
-    near.swap(next);
-  }
+  grow_by_hex_rings(mesh, near, o.worst_hex_rings);
   std::vector<int> nodes;
   for (int v : full.free_nodes)
     if (near[v] && !retired[v]) nodes.push_back(v);
